@@ -1,0 +1,1 @@
+"""Robots for custom-behaviors, registered under the entry point group custom_behaviors.robots."""
