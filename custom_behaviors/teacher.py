@@ -72,7 +72,9 @@ class Teacher(abc.ABC):
 
 def _abstract_methods(cls: type) -> set[str]:
     """Abstract methods left on `cls`; ABCMeta computes these only after __init_subclass__."""
-    candidates = set(getattr(cls, "__abstractmethods__", ())) | set(vars(cls))
+    candidates = set(vars(cls))
+    for base in cls.__mro__[1:]:  # __abstractmethods__ is per class, not inherited
+        candidates |= set(getattr(base, "__abstractmethods__", ()))
     return {
         attr for attr in candidates if getattr(getattr(cls, attr, None), "__isabstractmethod__", False)
     }
