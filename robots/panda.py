@@ -111,6 +111,9 @@ class Panda(Robot):
         self._link_names = {index: name for name, index in links.items()}
         self._finger_link_indices = {links[name] for name in FINGER_LINKS}
         self._efforts = [client.getJointInfo(body, j)[10] for j in self._arm]
+        # Twice PyBullet's default gain: the TCP then covers ~85% of a commanded step within the
+        # step (measured), where higher gains overshoot vertically under gravity.
+        self._gains = [0.2] * len(self._arm)
         self.controller = CartesianController(
             self.kinematics, TCP_FRAME, READY_POSTURE, control_period=sim.control_period
         )
@@ -139,7 +142,7 @@ class Panda(Robot):
         client = self.sim.client
         client.setJointMotorControlArray(
             self.sim.bodies["panda"], self._arm, client.POSITION_CONTROL,
-            targetPositions=arm_targets.tolist(), forces=self._efforts,
+            targetPositions=arm_targets.tolist(), forces=self._efforts, positionGains=self._gains,
         )
 
     def set_action(self, action: np.ndarray) -> None:
@@ -181,17 +184,19 @@ class Panda(Robot):
     def contacts(self, body: str, link: int) -> ContactReport:
         if self._tool is None:
             raise RuntimeError("contacts() before observe()")
-        pushing_back = -self._tool.approach_axis
-        touching: set[str] = set()
-        fingertip = side = False
-        for point in self.sim.contacts("panda", body, link):
-            touching.add(self._link_names[point.link_a])
-            along_approach = float(point.normal_on_b @ pushing_back) > FINGERTIP_NORMAL_COSINE
-            if point.link_a in self._finger_link_indices and along_approach:
-                fingertip = True
-            else:
-                side = True
-        return ContactReport(tuple(sorted(touching)), fingertip, side)
+        points = self.sim.contacts("panda", body, link)
+        touching = tuple(sorted({self._link_names[point.link_a] for point in points}))
+        finger_points = [point for point in points if point.link_a in self._finger_link_indices]
+        fingertip = False
+        if finger_points:
+            # One direction for the fingers' whole contact patch: single points at an edge carry
+            # arbitrary normals (often with zero force), the force-weighted mean does not.
+            weights = np.array([point.normal_force for point in finger_points]) + 1e-3
+            normal = np.sum([w * point.normal_on_b for w, point in zip(weights, finger_points)], axis=0)
+            normal /= max(np.linalg.norm(normal), 1e-9)
+            fingertip = float(normal @ -self._tool.approach_axis) > FINGERTIP_NORMAL_COSINE
+        side = bool(points) and (not fingertip or len(finger_points) < len(points))
+        return ContactReport(touching, fingertip, side)
 
     def joints_within_limits(self) -> bool:
         tolerance = 1e-3  # radians: PyBullet's soft constraints allow sub-milliradian overshoot
