@@ -13,6 +13,9 @@ The press begins at `press_step` and is held to the end.
 
 from __future__ import annotations
 
+from dataclasses import fields
+from typing import Any
+
 import numpy as np
 
 from custom_behaviors.episode import EpisodeRecord
@@ -31,6 +34,9 @@ DESCENT_STEPS = 12  # steps from the hover point down to the cap
 PRESS_RAMP_STEPS = 3  # steps to push the cap from contact to PRESS_DEPTH
 LINKS = ("panda_leftfinger", "panda_rightfinger")
 START_TIP = np.array([0.35, 0.0, 0.40])  # m: fingertips at the start pose, gripper vertical
+# Panda arm joint angles (radians) of a ready pose; teachers do not read joint angles, so the
+# synthetic records carry this constant rather than angles matching the fingertip path.
+READY_JOINTS = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 
 
 def random_button(rng: np.random.Generator) -> np.ndarray:
@@ -76,6 +82,9 @@ def _record(
     )
     observations = np.column_stack([tcp, approach, buttons, press_depth])
     contact = fingertip_contact | side_contact
+    extra: dict[str, Any] = {}
+    if "joint_positions" in {field.name for field in fields(EpisodeRecord)}:
+        extra["joint_positions"] = np.tile(READY_JOINTS, (steps, 1))
     return EpisodeRecord(
         observations=observations.astype(np.float32),
         actions=actions.astype(np.float32),
@@ -90,6 +99,7 @@ def _record(
         side_contact=side_contact,
         is_success=press_depth > SUCCESS_DEPTH,
         touching_links=tuple(LINKS if touching else () for touching in contact),
+        **extra,
     )
 
 
