@@ -45,6 +45,15 @@ class Robot(ABC):
 
     action_space: spaces.Box
     observation_labels: tuple[str, ...]
+    joint_names: tuple[str, ...]  # URDF names of the joints `joint_positions` reports
+
+    @abstractmethod
+    def urdf_path(self) -> str:
+        """The URDF the simulator loads, for viewers that draw the robot."""
+
+    @abstractmethod
+    def joint_positions(self) -> np.ndarray:
+        """Joint angles after the last `observe()`, radians, in `joint_names` order."""
 
     @abstractmethod
     def load(self, sim: Simulation) -> None:

@@ -115,6 +115,7 @@ class PushButtonEnv(gym.Env):
             "touching_links": contacts.touching_links,
             "fingertip_contact": contacts.fingertip_contact,
             "side_contact": contacts.side_contact,
+            "joint_positions": self.robot.joint_positions(),
             **self.task.info(),
         }
         observation = np.concatenate([robot_observation, task_observation]).astype(np.float32)

@@ -7,7 +7,7 @@ of length T, the number of steps, so step t's entries describe the state the t-t
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -25,6 +25,7 @@ INFO_FIELDS: dict[str, str] = {
     "side_contact": "some other part of the hand or fingers touches the cap",
     "touching_links": "names (URDF) of the robot links touching the cap",
     "is_success": "the cap is pushed past the task's success depth",
+    "joint_positions": "the robot's joint angles, radians, in the order of robot.joint_names",
 }
 
 
@@ -45,6 +46,8 @@ class EpisodeRecord:
     side_contact: np.ndarray  # (T,) bool
     is_success: np.ndarray  # (T,) bool
     touching_links: tuple[tuple[str, ...], ...] = ()  # per step
+    # (T, n_joints) radians in robot.joint_names order; (0, 0) for records built without them.
+    joint_positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     def __len__(self) -> int:
         return int(self.actions.shape[0])
@@ -72,9 +75,9 @@ class EpisodeRecord:
             "actions": np.asarray(actions, dtype=np.float32),
             "touching_links": tuple(tuple(info["touching_links"]) for info in infos),
         }
-        for field in fields(cls):
-            if field.name in arrays:
+        for entry in fields(cls):
+            if entry.name in arrays:
                 continue
-            dtype = bool if field.name in ("fingertip_contact", "side_contact", "is_success") else np.float64
-            arrays[field.name] = np.asarray([info[field.name] for info in infos], dtype=dtype)
+            dtype = bool if entry.name in ("fingertip_contact", "side_contact", "is_success") else np.float64
+            arrays[entry.name] = np.asarray([info[entry.name] for info in infos], dtype=dtype)
         return cls(**arrays)

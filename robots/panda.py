@@ -100,6 +100,14 @@ class Panda(Robot):
         self._qd = np.zeros(7)
         self._tool: ToolState | None = None
 
+    joint_names = PandaKinematics.ARM_JOINTS
+
+    def urdf_path(self) -> str:
+        return panda_urdf_path()
+
+    def joint_positions(self) -> np.ndarray:
+        return self._q.copy()
+
     def load(self, sim: Simulation) -> None:
         self.sim = sim
         client = sim.client
