@@ -168,3 +168,13 @@ def random_wander_episode(rng: np.random.Generator, steps: int = STEPS) -> Episo
     tilt = np.clip(np.cumsum(rng.uniform(-1.0, 1.0, steps) * np.radians(8.0)), 0.0, np.pi / 2)
     none = np.zeros(steps, bool)
     return _record(tips, tilt, button, np.zeros(steps), fingertip_contact=none, side_contact=none)
+
+
+def hold_pose_episode(
+    fingertips: np.ndarray, tilt_deg: float, button: np.ndarray, steps: int = STEPS
+) -> EpisodeRecord:
+    """The gripper held still, fingertips at `fingertips` (3,), clear of the cap (no contact)."""
+    none = np.zeros(steps, bool)
+    tips = np.tile(np.asarray(fingertips, dtype=np.float64), (steps, 1))
+    tilt = np.full(steps, np.radians(tilt_deg))
+    return _record(tips, tilt, np.asarray(button, dtype=np.float64), np.zeros(steps), none, none)

@@ -7,7 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 from tests.episode_factory import (
+    CAP_HEIGHT,
     STEPS,
+    hold_pose_episode,
     random_wander_episode,
     side_press_episode,
     tip_press_episode,
@@ -112,6 +114,14 @@ def test_reaching_without_pressing_scores_between_random_and_a_press(teacher, ma
     wander = random_wander_episode(rng)
     assert teacher.score(wander) < teacher.score(reached_only) < teacher.score(pressed) - 4.0
     assert not teacher.satisfied(reached_only)
+
+
+def test_tip_vertical_wants_the_fingertips_over_the_cap_before_down_to_it() -> None:
+    button = np.array([0.55, 0.0, CAP_HEIGHT])
+    above = hold_pose_episode(button + [0.0, 0.0, 0.04], tilt_deg=0.0, button=button)
+    beside = hold_pose_episode(button + [0.04, 0.0, 0.0], tilt_deg=0.0, button=button)
+    closer_above = hold_pose_episode(button + [0.0, 0.0, 0.02], tilt_deg=0.0, button=button)
+    assert TIP.score(closer_above) > TIP.score(above) > TIP.score(beside) + 0.5
 
 
 def test_a_tilted_tip_press_scores_lower_and_past_20_degrees_is_not_the_style() -> None:
