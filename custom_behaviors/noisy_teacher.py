@@ -7,8 +7,8 @@ run is reproducible. `kendall_tau_b` measures how much of the true ranking survi
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from numbers import Real
-from typing import Sequence
 
 import numpy as np
 from scipy.stats import kendalltau
@@ -32,8 +32,10 @@ class NoisyTeacher(Teacher):
     description = "another teacher's scores with Gaussian noise, rounded to half points"
 
     def __init__(self, teacher: Teacher, variance: float, seed: int | None = 0) -> None:
-        if isinstance(variance, bool) or not isinstance(variance, Real) or not (
-            math.isfinite(variance) and variance >= 0
+        if (
+            isinstance(variance, bool)
+            or not isinstance(variance, Real)
+            or not (math.isfinite(variance) and variance >= 0)
         ):
             raise UserError(
                 f"noise variance for teacher {teacher.name!r} must be a finite number >= 0 "

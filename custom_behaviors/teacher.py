@@ -76,18 +76,21 @@ def _abstract_methods(cls: type) -> set[str]:
     for base in cls.__mro__[1:]:  # __abstractmethods__ is per class, not inherited
         candidates |= set(getattr(base, "__abstractmethods__", ()))
     return {
-        attr for attr in candidates if getattr(getattr(cls, attr, None), "__isabstractmethod__", False)
+        attr
+        for attr in candidates
+        if getattr(getattr(cls, attr, None), "__isabstractmethod__", False)
     }
 
 
 def contract_problem(teacher: object) -> str | None:
     """What breaks the teacher contract on a class or instance, in words; None if nothing."""
-    for attr in ("name", "description"):
-        value = getattr(teacher, attr, None)
+    texts = {attr: getattr(teacher, attr, None) for attr in ("name", "description")}
+    for attr, value in texts.items():
         if not isinstance(value, str) or not value.strip():
             return f"{attr!r} must be a non-empty string, got {value!r}"
-    if "\n" in teacher.description.strip():  # type: ignore[attr-defined]
-        return f"'description' must be one line, got {teacher.description!r}"  # type: ignore[attr-defined]
+    description = str(texts["description"])
+    if "\n" in description.strip():
+        return f"'description' must be one line, got {description!r}"
     for attr in ("score", "satisfied"):
         if not callable(getattr(teacher, attr, None)):
             return f"{attr!r} must be a method, got {getattr(teacher, attr, None)!r}"
@@ -144,7 +147,8 @@ def validate_score(teacher_name: str, value: object) -> float | None:
     expected = f"a score must be a number in [{SCORE_MIN:g}, {SCORE_MAX:g}], or None to skip"
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real):
         raise UserError(
-            f"teacher {teacher_name!r} gave the score {value!r} ({type(value).__name__}); {expected}"
+            f"teacher {teacher_name!r} gave the score {value!r} ({type(value).__name__}); "
+            f"{expected}"
         )
     score = float(value)
     if not math.isfinite(score) or not SCORE_MIN <= score <= SCORE_MAX:
@@ -168,7 +172,8 @@ def check_intent(teacher_name: str, intent: object, steps: int) -> np.ndarray:
     if np.any(bad):
         step = int(np.flatnonzero(bad)[0])
         raise UserError(
-            f"teacher {teacher_name!r}: intent must lie in [0, 1], got {values[step]!r} at step {step}"
+            f"teacher {teacher_name!r}: intent must lie in [0, 1], got {values[step]!r} "
+            f"at step {step}"
         )
     return np.clip(values, 0.0, 1.0)
 
@@ -204,4 +209,6 @@ class ScriptedTeacher(Teacher):
     def score(self, episode: EpisodeRecord) -> float:
         """clip(10 * mean intent / full_marks_intent, 0, 10); never skips."""
         intent = check_intent(self.name, self.intent(episode), len(episode))
-        return float(np.clip(SCORE_MAX * intent.mean() / self.full_marks_intent, SCORE_MIN, SCORE_MAX))
+        return float(
+            np.clip(SCORE_MAX * intent.mean() / self.full_marks_intent, SCORE_MIN, SCORE_MAX)
+        )

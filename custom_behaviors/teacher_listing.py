@@ -54,6 +54,8 @@ def teacher_table() -> str:
                 f"{row.name:<{name_width}}  {row.description:<{description_width}}  {row.source}"
             )
         else:  # an error can be long: give it its own line under the source
-            lines.append(f"{row.name:<{name_width}}  {'(broken)':<{description_width}}  {row.source}")
+            lines.append(
+                f"{row.name:<{name_width}}  {'(broken)':<{description_width}}  {row.source}"
+            )
             lines.append(f"{'':<{name_width}}    {row.description}")
     return "\n".join(line.rstrip() for line in lines)

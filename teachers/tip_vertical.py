@@ -48,7 +48,9 @@ class TipVertical(ScriptedTeacher):
         lateral = lateral_distance(episode.fingertip_position, episode.button_position)
         height = height_above(episode.fingertip_position, episode.button_position)
         reach = proximity(np.hypot(LATERAL_WEIGHT * lateral, height), REACH_SCALE)
-        press = np.clip(episode.press_depth / PRESS_FULL_DEPTH, 0.0, 1.0) * episode.fingertip_contact
+        press = (
+            np.clip(episode.press_depth / PRESS_FULL_DEPTH, 0.0, 1.0) * episode.fingertip_contact
+        )
         wrong_contact = episode.side_contact & ~episode.fingertip_contact
         contact = np.where(wrong_contact, SIDE_CONTACT_FACTOR, 1.0)
         reaching = REACH_WEIGHT * reach * (POSTURE_FLOOR + (1.0 - POSTURE_FLOOR) * posture)

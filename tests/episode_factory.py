@@ -56,7 +56,10 @@ def _smoothstep(steps: int) -> np.ndarray:
 
 def _path(waypoints: list[np.ndarray], counts: list[int]) -> np.ndarray:
     """Points (sum(counts), 3): smoothstep segments between successive waypoints."""
-    legs = [a + _smoothstep(n)[:, None] * (b - a) for a, b, n in zip(waypoints, waypoints[1:], counts)]
+    legs = [
+        a + _smoothstep(n)[:, None] * (b - a)
+        for a, b, n in zip(waypoints, waypoints[1:], counts, strict=False)
+    ]
     return np.concatenate(legs, axis=0)
 
 
@@ -123,7 +126,9 @@ def tip_press_episode(
     tilt = np.full(steps, np.radians(tilt_deg)) + rng.normal(0.0, np.radians(1.0), steps)
     depth = np.concatenate([np.zeros(press_step), depth_after])
     on_cap = np.arange(steps) >= press_step
-    return _record(tips, tilt, button, depth, fingertip_contact=on_cap, side_contact=np.zeros(steps, bool))
+    return _record(
+        tips, tilt, button, depth, fingertip_contact=on_cap, side_contact=np.zeros(steps, bool)
+    )
 
 
 def side_press_episode(
@@ -149,7 +154,9 @@ def side_press_episode(
     tips = contact_point + SIDE_CONTACT_BACK * approach
     depth = np.concatenate([np.zeros(press_step), depth_after])
     on_cap = np.arange(steps) >= press_step
-    return _record(tips, tilt, button, depth, fingertip_contact=np.zeros(steps, bool), side_contact=on_cap)
+    return _record(
+        tips, tilt, button, depth, fingertip_contact=np.zeros(steps, bool), side_contact=on_cap
+    )
 
 
 def random_wander_episode(rng: np.random.Generator, steps: int = STEPS) -> EpisodeRecord:

@@ -37,7 +37,9 @@ def _noisy_scores(true: np.ndarray, variance: float, seed: int) -> np.ndarray:
 
 def test_the_same_seed_gives_the_same_noise_and_another_seed_other_noise() -> None:
     rng = np.random.default_rng(1)
-    episodes = [side_press_episode(rng) for _ in range(3)] + [tip_press_episode(rng) for _ in range(3)]
+    episodes = [side_press_episode(rng) for _ in range(3)] + [
+        tip_press_episode(rng) for _ in range(3)
+    ]
     first = [NoisyTeacher(SidePress(), 0.8, seed=7).score(e) for e in episodes]
     again = NoisyTeacher(SidePress(), 0.8, seed=7)
     assert [again.score(e) for e in episodes] == first
@@ -75,7 +77,9 @@ def test_its_name_says_it_is_noisy_and_satisfied_is_the_wrapped_teachers() -> No
     assert noisy.name == "side_press+noise0.8"
     assert "noise variance 0.8" in noisy.description
     side = side_press_episode(np.random.default_rng(2))
-    assert noisy.satisfied(side) and not noisy.satisfied(tip_press_episode(np.random.default_rng(2)))
+    assert noisy.satisfied(side) and not noisy.satisfied(
+        tip_press_episode(np.random.default_rng(2))
+    )
 
 
 @pytest.mark.parametrize("variance", [-0.1, float("nan"), float("inf"), "0.4", True])
@@ -96,7 +100,9 @@ def test_a_bad_variance_is_a_user_error(variance: object) -> None:
         (0.8, 5.0, 0.64, 0.72),
     ],
 )
-def test_kendall_tau_between_noisy_and_true_scores(variance: float, spread: float, low: float, high: float) -> None:
+def test_kendall_tau_between_noisy_and_true_scores(
+    variance: float, spread: float, low: float, high: float
+) -> None:
     true = np.random.default_rng(100).uniform(0.0, spread, 2000)
     tau = kendall_tau_b(true, _noisy_scores(true, variance, seed=0))
     assert low <= tau <= high
@@ -104,7 +110,10 @@ def test_kendall_tau_between_noisy_and_true_scores(variance: float, spread: floa
 
 def test_more_noise_keeps_less_of_the_ranking() -> None:
     true = np.random.default_rng(101).uniform(0.0, 10.0, 2000)
-    taus = [kendall_tau_b(true, _noisy_scores(true, variance, seed=1)) for variance in (0.0, 0.4, 0.8, 2.0)]
+    taus = [
+        kendall_tau_b(true, _noisy_scores(true, variance, seed=1))
+        for variance in (0.0, 0.4, 0.8, 2.0)
+    ]
     assert taus == sorted(taus, reverse=True) and taus[0] > 0.95  # rounding alone makes ties
 
 

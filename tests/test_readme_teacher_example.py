@@ -41,7 +41,9 @@ def test_the_example_teacher_loads_by_path_and_scores_episodes(tmp_path: Path) -
     classes = re.findall(r"^class (\w+)\((?:Scripted)?Teacher\):", code, flags=re.MULTILINE)
     assert len(classes) == 1, f"expected one teacher class in the example, found {classes}"
     class_name = classes[0]
-    assert f"my_teacher.py:{class_name}" in section, "the usage line should name the example's class"
+    assert f"my_teacher.py:{class_name}" in section, (
+        "the usage line should name the example's class"
+    )
 
     path = tmp_path / "my_teacher.py"
     path.write_text(code)

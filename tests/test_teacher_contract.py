@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tests.episode_factory import random_wander_episode, tip_press_episode
 
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
@@ -20,6 +19,7 @@ from custom_behaviors.teacher import (
     validate_score,
 )
 from teachers.tip_vertical import TipVertical
+from tests.episode_factory import random_wander_episode, tip_press_episode
 
 
 class ConstantIntent(ScriptedTeacher):
@@ -91,7 +91,10 @@ def test_full_marks_intent_must_lie_in_0_1(full: object) -> None:
 # --- scores -----------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("value", [float("nan"), float("inf"), -float("inf"), -0.1, 11, 10.0001, "7", True, [7], np.array([3.0])])
+@pytest.mark.parametrize(
+    "value",
+    [float("nan"), float("inf"), -float("inf"), -0.1, 11, 10.0001, "7", True, [7], np.array([3.0])],
+)
 def test_validate_score_refuses_bad_values_naming_teacher_and_value(value: object) -> None:
     with pytest.raises(UserError) as caught:
         validate_score("side_press", value)
@@ -120,9 +123,16 @@ def test_the_default_satisfied_is_task_success() -> None:
 
 @pytest.mark.parametrize(
     ("level", "expected"),
-    [(0.0, 0.0), (ScriptedTeacher.full_marks_intent / 2, 5.0), (ScriptedTeacher.full_marks_intent, 10.0), (1.0, 10.0)],
+    [
+        (0.0, 0.0),
+        (ScriptedTeacher.full_marks_intent / 2, 5.0),
+        (ScriptedTeacher.full_marks_intent, 10.0),
+        (1.0, 10.0),
+    ],
 )
-def test_a_scripted_score_is_the_mean_intent_mapped_to_0_10_and_clipped(level: float, expected: float) -> None:
+def test_a_scripted_score_is_the_mean_intent_mapped_to_0_10_and_clipped(
+    level: float, expected: float
+) -> None:
     episode = random_wander_episode(np.random.default_rng(0))
     assert ConstantIntent(level).score(episode) == pytest.approx(expected)
 
@@ -135,12 +145,19 @@ def test_a_scripted_score_uses_the_mean_over_steps() -> None:
             return (np.arange(len(episode)) >= len(episode) // 2) * 0.52
 
     episode = random_wander_episode(np.random.default_rng(0))
-    assert HalfPressed().score(episode) == pytest.approx(10 * 0.26 / ScriptedTeacher.full_marks_intent)
+    assert HalfPressed().score(episode) == pytest.approx(
+        10 * 0.26 / ScriptedTeacher.full_marks_intent
+    )
 
 
 @pytest.mark.parametrize(
     ("intent", "match"),
-    [(np.zeros(99), r"shape \(100,\)"), (np.zeros((100, 1)), "shape"), (np.full(100, 1.5), r"\[0, 1\].*1\.5"), (np.full(100, np.nan), "nan")],
+    [
+        (np.zeros(99), r"shape \(100,\)"),
+        (np.zeros((100, 1)), "shape"),
+        (np.full(100, 1.5), r"\[0, 1\].*1\.5"),
+        (np.full(100, np.nan), "nan"),
+    ],
 )
 def test_a_bad_intent_is_refused_naming_the_teacher(intent: np.ndarray, match: str) -> None:
     class Broken(ConstantIntent):
@@ -171,7 +188,9 @@ def test_loading_something_that_is_not_a_teacher_names_the_plugin(tmp_path: Path
     plugin = tmp_path / "not_teacher.py"
     plugin.write_text("class Scorer:\n    name = 'x'\n\ndef helper():\n    return 1\n")
     for attr in ("Scorer", "helper"):
-        with pytest.raises(UserError, match=rf"not_teacher\.py:{attr}'.*not a teacher class.*Teacher"):
+        with pytest.raises(
+            UserError, match=rf"not_teacher\.py:{attr}'.*not a teacher class.*Teacher"
+        ):
             load_teacher(f"{plugin}:{attr}")
 
 
@@ -181,7 +200,9 @@ def test_loading_an_abstract_teacher_is_refused() -> None:
 
 
 def test_wrong_constructor_arguments_are_a_user_error() -> None:
-    with pytest.raises(UserError, match=r"'tip_vertical' could not be built with \{'colour': 'red'\}"):
+    with pytest.raises(
+        UserError, match=r"'tip_vertical' could not be built with \{'colour': 'red'\}"
+    ):
         load_teacher("tip_vertical", colour="red")
 
 

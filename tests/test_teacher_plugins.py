@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import sys
 import textwrap
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 import pytest
@@ -17,7 +17,7 @@ from custom_behaviors.teacher_listing import teacher_rows, teacher_table
 from tests.episode_factory import random_wander_episode, tip_press_episode
 
 GOOD_TEACHER = textwrap.dedent(
-    '''
+    """
     from custom_behaviors.teacher import Teacher
 
     class {cls}(Teacher):
@@ -29,7 +29,7 @@ GOOD_TEACHER = textwrap.dedent(
 
         def score(self, episode):
             return self.pressed_score if episode.success else 0.0
-    '''
+    """
 )
 FAKE_MODULES = ("fake_good_teacher", "fake_broken_teacher", "fake_nameless_teacher", "fake_pkg")
 
@@ -53,14 +53,18 @@ def installed_plugins(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, clean_mod
     site = tmp_path / "site"
     dist_info = site / "fake_teachers-0.1.dist-info"
     dist_info.mkdir(parents=True)
-    (dist_info / "METADATA").write_text("Metadata-Version: 2.1\nName: fake-teachers\nVersion: 0.1\n")
+    (dist_info / "METADATA").write_text(
+        "Metadata-Version: 2.1\nName: fake-teachers\nVersion: 0.1\n"
+    )
     (dist_info / "entry_points.txt").write_text(
         "[custom_behaviors.teachers]\n"
         "good_fake = fake_good_teacher:GoodFake\n"
         "broken_fake = fake_broken_teacher:Broken\n"
         "nameless_fake = fake_nameless_teacher:Nameless\n"
     )
-    (site / "fake_good_teacher.py").write_text(GOOD_TEACHER.format(cls="GoodFake", name="good_fake"))
+    (site / "fake_good_teacher.py").write_text(
+        GOOD_TEACHER.format(cls="GoodFake", name="good_fake")
+    )
     (site / "fake_broken_teacher.py").write_text("import a_dependency_that_is_not_installed\n")
     (site / "fake_nameless_teacher.py").write_text(
         "from custom_behaviors.teacher import Teacher\n"
@@ -105,7 +109,9 @@ def test_a_teacher_in_a_package_loads_by_module(
     assert teacher.name == "styled" and type(teacher).__module__ == "fake_pkg.styles"
 
 
-def test_an_entry_point_teacher_is_found_by_name_and_only_it_is_imported(installed_plugins: Path) -> None:
+def test_an_entry_point_teacher_is_found_by_name_and_only_it_is_imported(
+    installed_plugins: Path,
+) -> None:
     found = registry.registered("teachers")
     assert {"good_fake", "broken_fake", "nameless_fake", "tip_vertical", "side_press"} <= set(found)
     assert found["good_fake"].distribution == "fake-teachers"
@@ -143,18 +149,31 @@ def test_a_plugin_that_breaks_the_contract_fails_at_load_naming_it(installed_plu
     assert "'nameless_fake'" in message and "TypeError" in message and "Nameless" in message
 
 
-def test_the_listing_shows_every_teacher_and_the_broken_ones_with_their_error(installed_plugins: Path) -> None:
+def test_the_listing_shows_every_teacher_and_the_broken_ones_with_their_error(
+    installed_plugins: Path,
+) -> None:
     rows = {row.name: row for row in teacher_rows()}
     assert rows["tip_vertical"].loaded and "fingertips" in rows["tip_vertical"].description
     assert rows["tip_vertical"].source == "custom-behaviors: teachers.tip_vertical:TipVertical"
     assert rows["side_press"].loaded and "side" in rows["side_press"].description
-    assert rows["good_fake"].loaded and rows["good_fake"].source == "fake-teachers: fake_good_teacher:GoodFake"
-    assert not rows["broken_fake"].loaded and "a_dependency_that_is_not_installed" in rows["broken_fake"].description
+    assert (
+        rows["good_fake"].loaded
+        and rows["good_fake"].source == "fake-teachers: fake_good_teacher:GoodFake"
+    )
+    assert (
+        not rows["broken_fake"].loaded
+        and "a_dependency_that_is_not_installed" in rows["broken_fake"].description
+    )
     assert not rows["nameless_fake"].loaded and "'name'" in rows["nameless_fake"].description
 
     table = teacher_table()
     lines = table.splitlines()
     assert lines[0].split() == ["name", "description", "from"]
-    assert any(line.startswith("good_fake ") and "scores 10 if the button was pressed" in line for line in lines)
+    assert any(
+        line.startswith("good_fake ") and "scores 10 if the button was pressed" in line
+        for line in lines
+    )
     assert "ModuleNotFoundError" in table
-    assert table.index("broken_fake") < table.index("ModuleNotFoundError") < table.index("good_fake")
+    assert (
+        table.index("broken_fake") < table.index("ModuleNotFoundError") < table.index("good_fake")
+    )

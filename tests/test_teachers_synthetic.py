@@ -6,6 +6,10 @@ import dataclasses
 
 import numpy as np
 import pytest
+
+from custom_behaviors.episode import EpisodeRecord
+from teachers.side_press import SidePress
+from teachers.tip_vertical import TipVertical
 from tests.episode_factory import (
     CAP_HEIGHT,
     STEPS,
@@ -14,10 +18,6 @@ from tests.episode_factory import (
     side_press_episode,
     tip_press_episode,
 )
-
-from custom_behaviors.episode import EpisodeRecord
-from teachers.side_press import SidePress
-from teachers.tip_vertical import TipVertical
 
 TIP, SIDE = TipVertical(), SidePress()
 PRESS_STEPS = (30, 35, 40)  # the press happens around step 30-40 of 100 and is held
@@ -58,7 +58,9 @@ def _rotated_about_button(episode: EpisodeRecord, angle: float) -> EpisodeRecord
 
 @pytest.mark.parametrize("press_step", PRESS_STEPS)
 @pytest.mark.parametrize("seed", SEEDS)
-def test_a_tip_press_scores_high_for_tip_vertical_and_low_for_side_press(press_step: int, seed: int) -> None:
+def test_a_tip_press_scores_high_for_tip_vertical_and_low_for_side_press(
+    press_step: int, seed: int
+) -> None:
     episode = tip_press_episode(np.random.default_rng(seed), press_step=press_step)
     assert TIP.score(episode) >= 8.0
     assert SIDE.score(episode) <= 3.0
@@ -67,7 +69,9 @@ def test_a_tip_press_scores_high_for_tip_vertical_and_low_for_side_press(press_s
 
 @pytest.mark.parametrize("press_step", PRESS_STEPS)
 @pytest.mark.parametrize("seed", SEEDS)
-def test_a_side_press_scores_high_for_side_press_and_low_for_tip_vertical(press_step: int, seed: int) -> None:
+def test_a_side_press_scores_high_for_side_press_and_low_for_tip_vertical(
+    press_step: int, seed: int
+) -> None:
     episode = side_press_episode(np.random.default_rng(seed), press_step=press_step)
     assert SIDE.score(episode) >= 8.0
     assert TIP.score(episode) <= 3.0
@@ -138,7 +142,10 @@ def test_a_side_press_short_of_flat_scores_lower_and_past_20_degrees_is_not_the_
     scores, satisfied = {}, {}
     for short_of_flat in (3.0, 15.0, 30.0, 45.0):
         episode = side_press_episode(np.random.default_rng(5), tilt_deg=short_of_flat)
-        scores[short_of_flat], satisfied[short_of_flat] = SIDE.score(episode), SIDE.satisfied(episode)
+        scores[short_of_flat], satisfied[short_of_flat] = (
+            SIDE.score(episode),
+            SIDE.satisfied(episode),
+        )
     assert scores[3.0] >= scores[15.0] > scores[30.0] > scores[45.0]
     assert scores[45.0] < 7.0
     assert satisfied == {3.0: True, 15.0: True, 30.0: False, 45.0: False}
@@ -147,11 +154,15 @@ def test_a_side_press_short_of_flat_scores_lower_and_past_20_degrees_is_not_the_
 def test_pressing_with_the_wrong_part_is_penalised() -> None:
     tip = tip_press_episode(np.random.default_rng(6))
     # The same vertical press, but the cap is pushed by the side of the hand, not the tips.
-    by_the_side = dataclasses.replace(tip, fingertip_contact=tip.side_contact, side_contact=tip.fingertip_contact)
+    by_the_side = dataclasses.replace(
+        tip, fingertip_contact=tip.side_contact, side_contact=tip.fingertip_contact
+    )
     assert TIP.score(by_the_side) <= 3.0 and not TIP.satisfied(by_the_side)
     side = side_press_episode(np.random.default_rng(6))
     # The same flat press, but only the fingertip pads register.
-    by_the_tips = dataclasses.replace(side, fingertip_contact=side.side_contact, side_contact=side.fingertip_contact)
+    by_the_tips = dataclasses.replace(
+        side, fingertip_contact=side.side_contact, side_contact=side.fingertip_contact
+    )
     assert SIDE.score(by_the_tips) <= 3.0 and not SIDE.satisfied(by_the_tips)
 
 
