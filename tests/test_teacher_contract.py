@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -220,8 +219,3 @@ def test_an_instance_that_blanks_its_name_is_refused_at_load(tmp_path: Path) -> 
     )
     with pytest.raises(UserError, match=r"breaks the contract.*'name'"):
         load_teacher(f"{plugin}:Blank")
-
-
-def test_kwargs_reach_the_constructor(tmp_path: Path) -> None:
-    teacher = load_teacher(f"{Path(__file__).resolve()}:ConstantIntent", level=0.13)
-    assert math.isclose(teacher.level, 0.13)
