@@ -1,0 +1,112 @@
+"""The `custom-behaviors` command: train, eval, view, teachers."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import fields
+from pathlib import Path
+from typing import Sequence
+
+from custom_behaviors.errors import UserError
+from custom_behaviors.training.config import TrainConfig
+
+
+def _add_train_settings(parser: argparse.ArgumentParser) -> None:
+    for entry in fields(TrainConfig):
+        flag = "--" + entry.name.replace("_", "-")
+        kind = type(entry.default)
+        parser.add_argument(
+            flag, dest=entry.name, type=kind, default=None, choices=entry.metadata.get("choices"),
+            help=f"{entry.metadata['help']} (default: {entry.default})",
+        )
+
+
+def _train(args: argparse.Namespace) -> int:
+    from custom_behaviors.training.run_directory import RunDirectory
+    from custom_behaviors.training.summary import summary_table
+    from custom_behaviors.training.trainer import Trainer
+
+    settings = {entry.name: getattr(args, entry.name) for entry in fields(TrainConfig) if getattr(args, entry.name) is not None}
+    if args.resume is not None:
+        if settings:
+            raise UserError(f"--resume continues a run with its own settings; drop {', '.join('--' + k.replace('_', '-') for k in settings)}")
+        trainer = Trainer.resume(RunDirectory.open(args.resume), show_progress=not args.quiet)
+    else:
+        config = TrainConfig(**settings)
+        run_dir = args.run_dir or Path("runs") / f"{config.teacher.replace('/', '_').replace(':', '_')}-seed{config.seed}"
+        trainer = Trainer(config, RunDirectory.create(run_dir, config), show_progress=not args.quiet)
+    print(f"run directory: {trainer.run.path}", file=sys.stderr)
+    summary = trainer.train()
+    print(summary_table([summary]))
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from custom_behaviors.training.cross_evaluation import evaluate_runs
+
+    print(evaluate_runs(args.runs, args.teacher or None, args.episodes))
+    return 0
+
+
+def _view(args: argparse.Namespace) -> int:
+    from custom_behaviors.viewing import view_run
+
+    mode = "spawn" if args.spawn else "serve" if args.serve else "save"
+    path = view_run(args.run, args.episode, mode)
+    if mode == "save":
+        print(f"wrote {path}\nopen it with: rerun {path}")
+    return 0
+
+
+def _teachers(args: argparse.Namespace) -> int:
+    from custom_behaviors.teacher_listing import teacher_table
+
+    print(teacher_table())
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="custom-behaviors", description="Teach a robot arm a task your way, from your scores.")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    train = commands.add_parser("train", help="train a policy and a reward from a teacher's scores")
+    _add_train_settings(train)
+    train.add_argument("--run-dir", type=Path, help="where the run is written (default: runs/TEACHER-seedN)")
+    train.add_argument("--resume", type=Path, metavar="RUN", help="continue a stopped run from its last checkpoint")
+    train.add_argument("--quiet", action="store_true", help="no progress bar")
+    train.set_defaults(handler=_train)
+
+    evaluate = commands.add_parser("eval", help="success and style success of trained policies under teachers")
+    evaluate.add_argument("runs", type=Path, nargs="+", metavar="RUN")
+    evaluate.add_argument("--teacher", action="append", help="a teacher to judge by (repeatable; default: all installed)")
+    evaluate.add_argument("--episodes", type=int, default=20, help="evaluation episodes per run (default: 20)")
+    evaluate.set_defaults(handler=_eval)
+
+    view = commands.add_parser("view", help="learned per-step reward vs the teacher's intent, and the arm, in rerun")
+    view.add_argument("run", type=Path, metavar="RUN")
+    view.add_argument("--episode", type=int, help="only this recorded episode index")
+    how = view.add_mutually_exclusive_group()
+    how.add_argument("--spawn", action="store_true", help="open the native viewer (needs a display)")
+    how.add_argument("--serve", action="store_true", help="serve the web viewer")
+    view.set_defaults(handler=_view)
+
+    teachers = commands.add_parser("teachers", help="list the installed teachers")
+    teachers.set_defaults(handler=_teachers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.handler(args)
+    except UserError as error:
+        print(f"custom-behaviors: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("custom-behaviors: interrupted; every score given so far is saved", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

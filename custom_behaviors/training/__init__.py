@@ -1,0 +1,1 @@
+"""Interactive training: an off-policy agent on a reward learned from a teacher's scores."""

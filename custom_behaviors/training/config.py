@@ -1,0 +1,93 @@
+"""The training run's settings: one dataclass, each field's help is its `--help` line."""
+
+from __future__ import annotations
+
+from dataclasses import MISSING, asdict, dataclass, field, fields
+from typing import Any
+
+from custom_behaviors.errors import UserError
+
+ALGORITHMS = ("sac", "td3", "tqc")
+REWARDS = ("learned", "true", "sparse")
+LABEL_MODES = ("adaptive", "soft", "hard")
+PAIR_SAMPLINGS = ("priority", "uniform", "entropy")
+QUERY_SELECTIONS = ("kmeans", "random")
+
+
+def _setting(default: Any, help: str, choices: tuple[str, ...] | None = None) -> Any:
+    return field(default=default, metadata={"help": help, "choices": choices})
+
+
+@dataclass
+class TrainConfig:
+    """Everything a run depends on; written resolved to RUN/config.json."""
+
+    teacher: str = _setting("side_press", "teacher: a registered name, package.module:Class or path/file.py:Class")
+    seed: int = _setting(0, "seed for the agent, the env, the reward model and query choice")
+    total_steps: int = _setting(100_000, "env steps to train for")
+    max_scores: int = _setting(300, "budget of scores: scoring stops once this many were given")
+    reward: str = _setting("learned", "reward the agent learns on: learned from scores, the teacher's true per-step intent, or the env's sparse success", REWARDS)
+    algorithm: str = _setting("sac", "off-policy algorithm (tqc needs sb3-contrib)", ALGORITHMS)
+    warmup_steps: int = _setting(1_000, "random-action env steps before the agent learns")
+    # Two-stage scoring schedule (paper, section 4.3): frequent small rounds while the agent is
+    # poor, sparse larger rounds once it reaches a quarter of the best score.
+    stage1_scores: int = _setting(5, "stage 1: trajectories scored per round")
+    stage1_every: int = _setting(10, "stage 1: episodes between scoring rounds")
+    stage2_scores: int = _setting(10, "stage 2: trajectories scored per round")
+    stage2_every: int = _setting(100, "stage 2: episodes between scoring rounds")
+    stage2_switch: float = _setting(2.5, "switch to stage 2 once a round's mean teacher score reaches this (0-10)")
+    reward_updates: int = _setting(100, "reward-model gradient steps after each scoring round")
+    reward_input: str = _setting("state", "reward net input: state or state_action", ("state", "state_action"))
+    label_mode: str = _setting("adaptive", "labels from score pairs", LABEL_MODES)
+    pair_sampling: str = _setting("priority", "how pairs are drawn from scored trajectories", PAIR_SAMPLINGS)
+    query_selection: str = _setting("kmeans", "how trajectories to score are chosen", QUERY_SELECTIONS)
+    teacher_noise: float = _setting(0.0, "variance sigma^2 of gaussian noise on the teacher's scores (0: none)")
+    gamma: float = _setting(0.99, "discount")
+    tau: float = _setting(0.005, "target network soft update rate")
+    learning_rate: float = _setting(3e-4, "agent learning rate")
+    batch_size: int = _setting(256, "agent batch size")
+    net_width: int = _setting(256, "agent hidden layer width (two layers)")
+    buffer_size: int = _setting(1_000_000, "replay buffer capacity, transitions")
+    eval_every: int = _setting(5_000, "env steps between evaluations")
+    eval_episodes: int = _setting(20, "episodes per evaluation")
+    record_every: int = _setting(1, "record every Nth evaluation to rerun (0: never)")
+    record_episodes: int = _setting(2, "evaluation episodes recorded each time")
+    checkpoint_every: int = _setting(5_000, "env steps between checkpoints (resume points)")
+    threads: int = _setting(1, "torch threads (two 1-thread runs beat one 2-thread run)")
+
+    def __post_init__(self) -> None:
+        for entry in fields(self):
+            choices = entry.metadata.get("choices")
+            value = getattr(self, entry.name)
+            if choices and value not in choices:
+                raise UserError(f"--{entry.name.replace('_', '-')} {value!r}: expected one of {', '.join(choices)}")
+        positive = ("total_steps", "stage1_scores", "stage1_every", "stage2_scores", "stage2_every",
+                    "eval_every", "eval_episodes", "checkpoint_every", "batch_size", "net_width",
+                    "buffer_size", "threads")
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise UserError(f"--{name.replace('_', '-')} {getattr(self, name)}: expected a positive number")
+        for name in ("max_scores", "warmup_steps", "reward_updates", "record_every", "record_episodes"):
+            if getattr(self, name) < 0:
+                raise UserError(f"--{name.replace('_', '-')} {getattr(self, name)}: expected 0 or more")
+        if not 0.0 <= self.stage2_switch <= 10.0:
+            raise UserError(f"--stage2-switch {self.stage2_switch}: expected a score in 0-10")
+        if self.teacher_noise < 0:
+            raise UserError(f"--teacher-noise {self.teacher_noise}: expected a variance >= 0")
+        if not 0.0 < self.gamma <= 1.0 or not 0.0 < self.tau <= 1.0 or self.learning_rate <= 0:
+            raise UserError("--gamma and --tau must be in (0, 1], --learning-rate > 0")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> "TrainConfig":
+        known = {entry.name for entry in fields(cls)}
+        unknown = set(values) - known
+        if unknown:
+            raise UserError(f"unknown settings {sorted(unknown)} in the run's config")
+        return cls(**values)
+
+
+def defaults() -> dict[str, Any]:
+    return {entry.name: entry.default for entry in fields(TrainConfig) if entry.default is not MISSING}

@@ -1,0 +1,110 @@
+"""The interactive loop: choose episodes, ask the teacher, store the scores, learn the reward.
+
+Independent of the RL library: it sees finished episodes and returns what happened. Every
+score is validated, then committed to SQLite before anything else uses it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from custom_behaviors.episode import EpisodeRecord
+from custom_behaviors.query_selection import select_queries
+from custom_behaviors.reward_model import RewardModel
+from custom_behaviors.scoring_buffer import ScoringBuffer
+from custom_behaviors.teacher import Teacher, validate_score
+from custom_behaviors.training.config import TrainConfig
+from custom_behaviors.training.rewards import LearnedReward
+from custom_behaviors.training.schedule import ScoringSchedule
+
+
+class FeedbackLoop:
+    """Scoring rounds on a schedule, reward-model updates after each.
+
+    Args:
+        first_episode: index the next finished episode gets (a resumed run continues).
+    """
+
+    def __init__(
+        self, config: TrainConfig, teacher: Teacher, buffer: ScoringBuffer, learned: LearnedReward,
+        rng: np.random.Generator, first_episode: int = 0,
+    ) -> None:
+        self.config = config
+        self.teacher = teacher
+        self.buffer = buffer
+        self.learned = learned
+        self.rng = rng
+        self.episode_index = first_episode
+        self.schedule = ScoringSchedule(
+            config.stage1_scores, config.stage1_every, config.stage2_scores, config.stage2_every,
+            config.stage2_switch, budget=config.max_scores if config.reward == "learned" else 0,
+        )
+        self.candidates: list[tuple[int, EpisodeRecord]] = []
+
+    @property
+    def model(self) -> RewardModel:
+        return self.learned.model
+
+    @property
+    def scores_used(self) -> int:
+        return self.buffer.num_scores_given
+
+    def _actions(self, record: EpisodeRecord) -> np.ndarray | None:
+        return record.actions if self.model.config.input == "state_action" else None
+
+    def learned_return(self, record: EpisodeRecord) -> float:
+        if not self.learned.trained:
+            return 0.0
+        return float(self.model.predict_rewards(record.observations, self._actions(record)).sum())
+
+    def on_episode(self, record: EpisodeRecord) -> tuple[dict[str, Any], dict[str, Any] | None]:
+        """Take one finished episode. Returns its metrics, and a scoring round's if one ran."""
+        index = self.episode_index
+        self.episode_index += 1
+        self.candidates.append((index, record))
+        self.candidates = self.candidates[-max(self.config.stage1_every, self.config.stage2_every):]
+        episode_metrics: dict[str, Any] = {
+            "episode": index, "learned_return": self.learned_return(record), "success": record.success,
+        }
+        to_score = self.schedule.episode_finished(self.scores_used)
+        if to_score == 0:
+            return episode_metrics, None
+        round_metrics = self.scoring_round(to_score)
+        return episode_metrics, round_metrics
+
+    def scoring_round(self, k: int) -> dict[str, Any]:
+        """Score k of the episodes since the last round, then update the reward model."""
+        pool = self.candidates[-self.schedule.every:] if self.schedule.every else self.candidates
+        pool = [(index, record) for index, record in pool if not self.buffer.is_answered(index)]
+        returns = np.array([self.learned_return(record) for _, record in pool])
+        method = self.config.query_selection if self.learned.trained else "random"
+        picks = select_queries(returns, k, self.rng, method=method) if pool else []
+        given: list[float] = []
+        for pick in picks:
+            index, record = pool[int(pick)]
+            score = validate_score(self.teacher.name, self.teacher.score(record))
+            trajectory = self.buffer.add_trajectory(
+                record.observations, record.actions, {"success": record.success}, episode_index=index
+            )
+            self.buffer.record_score(trajectory, score, self.teacher.name)
+            if score is not None:
+                given.append(score)
+        self.candidates = []
+        self.schedule.round_scored(given)
+        metrics: dict[str, Any] = {
+            "scored_episodes": [pool[int(p)][0] for p in picks], "scores": given,
+            "scores_used": self.scores_used, "stage": self.schedule.stage,
+        }
+        metrics.update(self.update_reward_model())
+        return metrics
+
+    def update_reward_model(self) -> dict[str, float]:
+        """Train r_theta on every current score; no-op with fewer than two."""
+        scored = self.buffer.scored()
+        if len(scored) < 2 or self.config.reward_updates == 0:
+            return {}
+        result = self.model.update(scored, self.config.reward_updates, self.rng)
+        self.learned.trained = True
+        return {f"reward_{key}": value for key, value in result.items()}

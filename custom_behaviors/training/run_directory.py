@@ -1,0 +1,124 @@
+"""One folder per run: config, metrics as JSON lines, scores in SQLite, checkpoints, recordings.
+
+    RUN/config.json           resolved TrainConfig
+    RUN/metrics.jsonl         one JSON object a line, each with a "kind"
+    RUN/scores.sqlite         the scoring buffer, every score committed as given
+    RUN/checkpoint/           agent, replay buffer, reward model and loop state (resume point)
+    RUN/model.zip, RUN/reward_model.pt   the final agent and reward model
+    RUN/recordings/           rerun recordings of evaluation episodes
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import time
+from pathlib import Path
+from typing import Any
+
+from custom_behaviors.errors import UserError
+from custom_behaviors.training.config import TrainConfig
+
+CONFIG, METRICS, SCORES = "config.json", "metrics.jsonl", "scores.sqlite"
+CHECKPOINT = "checkpoint"
+FINAL_MODEL, FINAL_REWARD_MODEL = "model.zip", "reward_model.pt"
+RECORDINGS = "recordings"
+
+
+class RunDirectory:
+    """A run's folder. `create` makes a new one; `open` checks an existing one."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+
+    @classmethod
+    def create(cls, path: Path, config: TrainConfig) -> "RunDirectory":
+        path = Path(path)
+        if path.exists() and any(path.iterdir()):
+            raise UserError(f"{path} already exists and is not empty; pick a new --run-dir or --resume it")
+        path.mkdir(parents=True, exist_ok=True)
+        run = cls(path)
+        _write_json_atomically(path / CONFIG, config.to_dict())
+        return run
+
+    @classmethod
+    def open(cls, path: Path) -> "RunDirectory":
+        path = Path(path)
+        if not path.is_dir():
+            raise UserError(f"{path} is not a run directory (no such folder)")
+        if not (path / CONFIG).is_file():
+            raise UserError(f"{path} is not a run directory: it has no {CONFIG}")
+        return cls(path)
+
+    def config(self) -> TrainConfig:
+        try:
+            values = json.loads((self.path / CONFIG).read_text())
+        except (OSError, json.JSONDecodeError) as error:
+            raise UserError(f"{self.path / CONFIG} is damaged: {error}") from None
+        if not isinstance(values, dict):
+            raise UserError(f"{self.path / CONFIG} is damaged: expected a JSON object")
+        return TrainConfig.from_dict(values)
+
+    @property
+    def scores_path(self) -> Path:
+        return self.path / SCORES
+
+    @property
+    def recordings(self) -> Path:
+        return self.path / RECORDINGS
+
+    @property
+    def checkpoint(self) -> Path:
+        return self.path / CHECKPOINT
+
+    def log(self, kind: str, **values: Any) -> None:
+        """Append one metrics line; flushed at once so a kill loses at most the line in flight."""
+        record = {"kind": kind, "time": round(time.time(), 3), **values}
+        with open(self.path / METRICS, "a") as stream:
+            stream.write(json.dumps(record) + "\n")
+
+    def metrics(self, kind: str | None = None) -> list[dict[str, Any]]:
+        path = self.path / METRICS
+        if not path.is_file():
+            return []
+        rows = []
+        for line in path.read_text().splitlines():
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:
+                continue  # a line cut by a kill mid-write
+            if kind is None or row.get("kind") == kind:
+                rows.append(row)
+        return rows
+
+    def new_checkpoint_folder(self) -> Path:
+        partial = self.path / f"{CHECKPOINT}.partial"
+        shutil.rmtree(partial, ignore_errors=True)
+        partial.mkdir()
+        return partial
+
+    def commit_checkpoint(self, partial: Path) -> None:
+        """Swap a fully written checkpoint in; a kill at any moment leaves one whole checkpoint."""
+        old = self.path / f"{CHECKPOINT}.old"
+        shutil.rmtree(old, ignore_errors=True)
+        if self.checkpoint.exists():
+            os.replace(self.checkpoint, old)
+        os.replace(partial, self.checkpoint)
+        shutil.rmtree(old, ignore_errors=True)
+
+    def latest_checkpoint(self) -> Path | None:
+        for candidate in (self.checkpoint, self.path / f"{CHECKPOINT}.old"):
+            if (candidate / "state.json").is_file():
+                return candidate
+        return None
+
+
+def _write_json_atomically(path: Path, values: dict[str, Any]) -> None:
+    partial = path.with_suffix(".partial")
+    partial.write_text(json.dumps(values, indent=2) + "\n")
+    os.replace(partial, path)
+
+
+def write_json(path: Path, values: dict[str, Any]) -> None:
+    _write_json_atomically(path, values)

@@ -1,0 +1,42 @@
+"""The two-stage scoring schedule (paper, section 4.3), driven by the teacher's own scores.
+
+Stage 1 scores `stage1_scores` of every `stage1_every` episodes. Once a round's mean teacher
+score reaches `stage2_switch` (about a quarter of the scale) the schedule moves to stage 2,
+`stage2_scores` of every `stage2_every` episodes, for good. The budget ends all scoring. The
+switch reads only scores the teacher gave, never the env's hidden truth, so a person can
+drive it as well as a script.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass
+class ScoringSchedule:
+    stage1_scores: int
+    stage1_every: int
+    stage2_scores: int
+    stage2_every: int
+    stage2_switch: float
+    budget: int
+    stage: int = 1
+    episodes_since_round: int = 0
+
+    @property
+    def every(self) -> int:
+        return self.stage1_every if self.stage == 1 else self.stage2_every
+
+    def episode_finished(self, scores_given: int) -> int:
+        """Count one episode; the number of trajectories to score now (0: no round due)."""
+        self.episodes_since_round += 1
+        if self.episodes_since_round < self.every or scores_given >= self.budget:
+            return 0
+        self.episodes_since_round = 0
+        per_round = self.stage1_scores if self.stage == 1 else self.stage2_scores
+        return min(per_round, self.budget - scores_given)
+
+    def round_scored(self, scores: list[float]) -> None:
+        """Move to stage 2 once a round's mean score reaches the switch."""
+        if self.stage == 1 and scores and sum(scores) / len(scores) >= self.stage2_switch:
+            self.stage = 2
