@@ -28,7 +28,8 @@ from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.teacher import ScriptedTeacher
 from teachers._geometry import angle_from_horizontal, closest_point_on_segment, proximity
 
-REACH_SCALE = 0.10  # m: reach 0.37 at 10 cm, a few % at the start pose ~0.3 m away
+REACH_SCALE = 0.20  # m: reach 0.6 at 10 cm and ~0.2 at the start pose 0.3 m away, so early,
+# aimless episodes already get scores that differ by more than the 0.2 equality band
 FINGER_LENGTH = 0.04  # m: the length of the Panda fingers that can lie on the cap, from the tips
 FINGER_HALF_THICKNESS = 0.01  # m: Panda finger pads are ~18 mm thick across their flat faces
 PRESS_FULL_DEPTH = 0.008  # m: full press credit a little past the ~6 mm success depth

@@ -26,7 +26,8 @@ from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.teacher import ScriptedTeacher
 from teachers._geometry import angle_from_vertical, height_above, lateral_distance, proximity
 
-REACH_SCALE = 0.10  # m: reach 0.37 at 10 cm, a few % at the start pose ~0.3 m away
+REACH_SCALE = 0.20  # m: reach 0.6 at 10 cm and ~0.2 at the start pose 0.3 m away, so early,
+# aimless episodes already get scores that differ by more than the 0.2 equality band
 LATERAL_WEIGHT = 2.0  # a lateral miss counts double: centre over the cap, then descend
 PRESS_FULL_DEPTH = 0.008  # m: full press credit a little past the ~6 mm success depth
 REACH_WEIGHT = 0.3  # fingertips resting on the cap are worth 0.3 ...

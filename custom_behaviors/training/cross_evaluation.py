@@ -1,0 +1,47 @@
+"""`custom-behaviors eval`: trained policies judged by teachers, the cross-teacher matrix."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+from custom_behaviors import registry
+from custom_behaviors.env import PushButtonEnv
+from custom_behaviors.errors import UserError
+from custom_behaviors.teacher import load_teacher
+from custom_behaviors.training import run_directory as layout
+from custom_behaviors.training.agents import load_agent
+from custom_behaviors.training.evaluation import judge, run_policy
+from custom_behaviors.training.run_directory import RunDirectory
+from custom_behaviors.training.summary import format_table
+
+
+def evaluate_runs(run_paths: Sequence[Path], teacher_specs: Sequence[str] | None, episodes: int) -> str:
+    """A table: one row per run and teacher (success, style success, teacher score), then the
+    matrix of style success (rows: the teacher each run trained on; columns: judging teacher)."""
+    if episodes <= 0:
+        raise UserError(f"--episodes {episodes}: expected a positive number")
+    specs = list(teacher_specs) if teacher_specs else list(registry.registered("teachers"))
+    teachers = [load_teacher(spec) for spec in specs]
+    env = PushButtonEnv()
+    rows, matrix = [], []
+    for path in run_paths:
+        run = RunDirectory.open(path)
+        config = run.config()
+        model_path = run.path / layout.FINAL_MODEL
+        if not model_path.is_file():
+            checkpoint = run.latest_checkpoint()
+            if checkpoint is None:
+                raise UserError(f"{run.path} has no trained agent yet ({layout.FINAL_MODEL} or a checkpoint)")
+            model_path = checkpoint / "agent.zip"
+        agent = load_agent(config, model_path, env=None)
+        records = run_policy(env, lambda obs: agent.predict(obs, deterministic=True)[0], episodes)
+        judged = [judge(records, teacher) for teacher in teachers]
+        for metrics in judged:
+            rows.append((run.path.name, config.teacher, metrics.teacher, f"{metrics.success:.0%}",
+                         f"{metrics.style_success:.0%}", metrics.teacher_score))
+        matrix.append((f"{run.path.name} ({config.teacher})", *[f"{m.style_success:.0%}" for m in judged]))
+    env.close()
+    table = format_table(("run", "trained on", "judged by", "success", "style success", "teacher score"), rows)
+    cross = format_table(("style success: run \\ teacher", *[t.name for t in teachers]), matrix)
+    return f"{table}\n\ncross-teacher matrix ({episodes} episodes each)\n{cross}"
