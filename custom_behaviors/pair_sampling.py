@@ -55,11 +55,10 @@ def _uniform_pairs(n: int, num_pairs: int, rng: np.random.Generator) -> np.ndarr
 def bradley_terry_entropy(returns_i: np.ndarray, returns_j: np.ndarray) -> np.ndarray:
     """Entropy (nats) of P(j preferred) = sigmoid(R_j - R_i), shape (N,); max ln 2 at a tie."""
     logit = np.asarray(returns_j, dtype=np.float64) - np.asarray(returns_i, dtype=np.float64)
-    p = 1.0 / (1.0 + np.exp(-logit))
     # -p log p - (1-p) log(1-p), written with log-sigmoids so large |logit| stays finite.
     log_p = -np.logaddexp(0.0, -logit)
     log_q = -np.logaddexp(0.0, logit)
-    return -(p * log_p + (1.0 - p) * log_q)
+    return -(np.exp(log_p) * log_p + np.exp(log_q) * log_q)
 
 
 def sample_pairs(
