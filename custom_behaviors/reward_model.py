@@ -1,0 +1,336 @@
+"""The learned reward r_theta and its training from scored trajectories.
+
+From the paper "Boosting Feedback Efficiency of Interactive RL by Adaptive Learning from
+Scores" (Liu et al., 2023): an MLP gives a per-step reward in [-1, 1]; a trajectory's return
+R is the sum over its steps. For a pair (i, j) of scored trajectories the Bradley-Terry model
+P(i < j) = exp(R_j) / (exp(R_i) + exp(R_j)) is trained by cross-entropy against the label
+from their scores (`custom_behaviors.labels`), on pairs drawn by `custom_behaviors.pair_sampling`.
+
+Trajectories of different lengths are padded and masked; padding never changes a return.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any, Literal, Sequence, get_args
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from custom_behaviors.errors import UserError
+from custom_behaviors.labels import LABEL_MODES, LabelConstants, LabelMode, label_pairs
+from custom_behaviors.pair_sampling import PAIR_SAMPLINGS, PairSampling, sample_pairs
+from custom_behaviors.scoring_buffer import ScoredSet
+
+RewardInput = Literal["state", "state_action"]
+REWARD_INPUTS: tuple[str, ...] = get_args(RewardInput)
+
+_FORMAT_NAME = "custom-behaviors reward model"
+_FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class RewardModelConfig:
+    """How r_theta is built and trained. Defaults: the paper's values."""
+
+    input: RewardInput = "state"
+    """What r_theta sees at each step: the state, or the state and the action."""
+    hidden_sizes: tuple[int, ...] = (256, 256, 256)
+    """Widths of the MLP's hidden layers (paper: 3 x 256)."""
+    leaky_relu_slope: float = 0.01
+    """Negative slope of the LeakyReLU between hidden layers (PyTorch's default)."""
+    lr: float = 1e-3
+    """Adam learning rate (paper: 1e-3)."""
+    batch_size: int = 128
+    """Pairs of trajectories per gradient step (paper: 128)."""
+    label_mode: LabelMode = "adaptive"
+    """Labels from two scores: "hard", "soft" (fixed alpha) or "adaptive" (paper's default)."""
+    soft_alpha: float = 0.05
+    """Smoothing of "soft" labels (paper: 0.05)."""
+    adaptive_lambda: float = 2.0
+    """lambda in the adaptive alpha = 1 / (|s_i - s_j| + lambda)^2 (paper: 2)."""
+    equality_band: float = 0.2
+    """Scores closer than this are a tie, label 0.5 / 0.5 (paper: 0.2)."""
+    pair_sampling: PairSampling = "priority"
+    """Pairs to train on: "uniform", "entropy" (PEBBLE) or "priority" (paper's default)."""
+    priority_beta: float = 3.0
+    """beta in the priority P(i) = s_i^beta / sum s_n^beta (paper: 3)."""
+    priority_floor: float = 0.1
+    """Scores below this count as this in the priority, so a 0 can still be drawn."""
+    entropy_candidate_factor: int = 10
+    """"entropy" sampling draws this many candidate pairs per kept pair (PEBBLE: 10)."""
+    normalize_inputs: bool = True
+    """Standardise each input dimension by the scored steps' mean and std, refit per update."""
+    seed: int = 0
+    """Seed of the initial weights: the same seed (and update rng) gives the same model."""
+
+    def __post_init__(self) -> None:
+        for name, value, allowed in (
+            ("input", self.input, REWARD_INPUTS),
+            ("label_mode", self.label_mode, LABEL_MODES),
+            ("pair_sampling", self.pair_sampling, PAIR_SAMPLINGS),
+        ):
+            if value not in allowed:
+                raise UserError(f"reward model {name} {value!r} is not one of {allowed}")
+        if self.batch_size < 1 or not self.hidden_sizes or min(self.hidden_sizes) < 1:
+            raise UserError(
+                f"reward model needs batch_size >= 1 (got {self.batch_size}) and at least one "
+                f"hidden layer of width >= 1 (got {self.hidden_sizes})"
+            )
+
+    @property
+    def label_constants(self) -> LabelConstants:
+        """The label formulas' constants from this config."""
+        return LabelConstants(
+            soft_alpha=self.soft_alpha,
+            adaptive_lambda=self.adaptive_lambda,
+            equality_band=self.equality_band,
+        )
+
+
+class RewardNet(nn.Module):
+    """r_theta: per-step input (..., in_dim) -> reward (...) in [-1, 1]."""
+
+    def __init__(self, in_dim: int, hidden_sizes: Sequence[int], leaky_relu_slope: float) -> None:
+        super().__init__()
+        layers: list[nn.Module] = []
+        width = in_dim
+        for hidden in hidden_sizes:
+            layers += [nn.Linear(width, hidden), nn.LeakyReLU(leaky_relu_slope)]
+            width = hidden
+        layers += [nn.Linear(width, 1), nn.Tanh()]  # paper: tanh bounds the per-step reward
+        self.body = nn.Sequential(*layers)
+        # Input standardisation, saved with the weights.
+        self.register_buffer("input_mean", torch.zeros(in_dim))
+        self.register_buffer("input_std", torch.ones(in_dim))
+
+    def forward(self, inputs: torch.Tensor) -> torch.Tensor:
+        return self.body((inputs - self.input_mean) / self.input_std).squeeze(-1)
+
+
+def masked_returns(net: RewardNet, inputs: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Returns (B,) of padded trajectories (B, T_max, in_dim); mask (B, T_max) is 1 on real steps."""
+    return (net(inputs) * mask).sum(dim=-1)
+
+
+def _pad(steps: Sequence[np.ndarray]) -> tuple[torch.Tensor, torch.Tensor]:
+    """Stack per-trajectory inputs (T_n, in_dim) into (B, T_max, in_dim) zeros-padded, and a mask."""
+    lengths = [s.shape[0] for s in steps]
+    padded = np.zeros((len(steps), max(lengths), steps[0].shape[1]), dtype=np.float32)
+    mask = np.zeros((len(steps), max(lengths)), dtype=np.float32)
+    for n, (s, length) in enumerate(zip(steps, lengths)):
+        padded[n, :length] = s
+        mask[n, :length] = 1.0
+    return torch.from_numpy(padded), torch.from_numpy(mask)
+
+
+class RewardModel:
+    """r_theta with its Adam optimiser: trains on a `ScoredSet`, relabels transitions."""
+
+    def __init__(self, obs_dim: int, act_dim: int, config: RewardModelConfig = RewardModelConfig()) -> None:
+        self.obs_dim, self.act_dim, self.config = int(obs_dim), int(act_dim), config
+        in_dim = self.obs_dim + (self.act_dim if config.input == "state_action" else 0)
+        # The weights depend on the seed only, and the caller's global torch RNG is untouched.
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(config.seed)
+            self.net = RewardNet(in_dim, config.hidden_sizes, config.leaky_relu_slope)
+        self.optimizer = torch.optim.Adam(self.net.parameters(), lr=config.lr)
+
+    # Inputs
+
+    def _step_inputs(self, states: np.ndarray, actions: np.ndarray | None) -> np.ndarray:
+        """Per-step net inputs (T, in_dim) float32 from states (T, obs_dim), actions (T, act_dim)."""
+        # Contiguous rows: a replay buffer hands over strided views (N, n_envs, obs_dim)[:, 0].
+        states = np.ascontiguousarray(states, dtype=np.float32)
+        if states.ndim != 2 or states.shape[1] != self.obs_dim:
+            raise ValueError(f"states must have shape (T, {self.obs_dim}), got {states.shape}")
+        if self.config.input == "state":
+            return states
+        if actions is None:
+            raise ValueError("this reward model's input is state_action: pass the actions too")
+        actions = np.ascontiguousarray(actions, dtype=np.float32)
+        if actions.shape != (states.shape[0], self.act_dim):
+            raise ValueError(
+                f"actions must have shape ({states.shape[0]}, {self.act_dim}), got {actions.shape}"
+            )
+        return np.concatenate([states, actions], axis=1)
+
+    def _fit_normalisation(self, steps: Sequence[np.ndarray]) -> None:
+        if not self.config.normalize_inputs:
+            return
+        flat = np.concatenate(steps, axis=0).astype(np.float64)
+        std = flat.std(axis=0)
+        # A constant input dimension is left unscaled rather than divided by ~0.
+        std = np.where(std < 1e-6, 1.0, std)
+        self.net.input_mean.copy_(torch.from_numpy(flat.mean(axis=0)).float())
+        self.net.input_std.copy_(torch.from_numpy(std).float())
+
+    # Training
+
+    def update(self, scored: ScoredSet, num_steps: int, rng: np.random.Generator) -> dict[str, float]:
+        """Take `num_steps` Adam steps, each on `config.batch_size` pairs drawn from `scored`.
+
+        Returns the means over the steps of "loss" (cross-entropy, nats per pair) and
+        "accuracy" (fraction of pairs with a non-tie label whose preferred side has the larger
+        predicted return), and "num_trajectories". "entropy" pair sampling ranks its
+        candidates by the model as it is when the update starts.
+        """
+        n = len(scored)
+        if n < 2:
+            raise ValueError(f"the reward model needs at least 2 scored trajectories, got {n}")
+        cfg = self.config
+        actions = scored.actions if cfg.input == "state_action" else [None] * n
+        steps = [self._step_inputs(s, a) for s, a in zip(scored.states, actions)]
+        self._fit_normalisation(steps)
+        inputs, mask = _pad(steps)
+        lengths = mask.sum(dim=1).long()
+
+        def predict_returns(indices: np.ndarray) -> np.ndarray:
+            with torch.inference_mode():
+                index = torch.from_numpy(np.asarray(indices, dtype=np.int64))
+                return masked_returns(self.net, inputs[index], mask[index]).double().numpy()
+
+        pairs = sample_pairs(
+            scored.scores,
+            num_steps * cfg.batch_size,
+            rng,
+            cfg.pair_sampling,
+            beta=cfg.priority_beta,
+            floor=cfg.priority_floor,
+            predict_returns=predict_returns,
+            candidate_factor=cfg.entropy_candidate_factor,
+        ).reshape(num_steps, cfg.batch_size, 2)
+        labels = label_pairs(
+            scored.scores[pairs[..., 0]], scored.scores[pairs[..., 1]], cfg.label_mode,
+            cfg.label_constants,
+        )
+        labels_t = torch.from_numpy(labels.astype(np.float32))
+
+        losses, accuracies = [], []
+        self.net.train()
+        for step in range(num_steps):
+            # Each trajectory in the batch is run through the net once, cut to the batch's longest.
+            unique, inverse = np.unique(pairs[step], return_inverse=True)
+            index = torch.from_numpy(unique)
+            t_max = int(lengths[index].max())
+            returns = masked_returns(self.net, inputs[index, :t_max], mask[index, :t_max])
+            inverse_t = torch.from_numpy(inverse.reshape(-1, 2))
+            logits = returns[inverse_t]  # (batch, 2): R_i, R_j
+            loss = F.cross_entropy(logits, labels_t[step])
+            self.optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            self.optimizer.step()
+            with torch.no_grad():
+                target = labels_t[step, :, 1]
+                decided = target != 0.5
+                agree = (logits[:, 1] > logits[:, 0]) == (target > 0.5)
+                accuracy = agree[decided].float().mean() if bool(decided.any()) else torch.tensor(1.0)
+            losses.append(loss.item())
+            accuracies.append(float(accuracy))
+        self.net.eval()
+        return {
+            "loss": float(np.mean(losses)) if losses else float("nan"),
+            "accuracy": float(np.mean(accuracies)) if accuracies else float("nan"),
+            "num_trajectories": float(n),
+        }
+
+    # Prediction
+
+    def predict_rewards(
+        self, states: np.ndarray, actions: np.ndarray | None = None, *, batch_size: int = 16384
+    ) -> np.ndarray:
+        """r_theta per transition, (N,) float32 in [-1, 1], from states (N, obs_dim) and, for a
+        state_action model, actions (N, act_dim). For relabelling a whole replay buffer."""
+        states = np.asarray(states)
+        if states.ndim != 2:
+            raise ValueError(f"states must have shape (N, {self.obs_dim}), got {states.shape}")
+        out = np.empty(states.shape[0], dtype=np.float32)
+        with torch.inference_mode():
+            for start in range(0, states.shape[0], batch_size):
+                stop = start + batch_size
+                chunk = self._step_inputs(
+                    states[start:stop], None if actions is None else actions[start:stop]
+                )
+                out[start:stop] = self.net(torch.from_numpy(chunk)).numpy()
+        return out
+
+    def predict_returns(
+        self,
+        states: Sequence[np.ndarray],
+        actions: Sequence[np.ndarray] | None = None,
+        *,
+        batch_trajectories: int = 256,
+    ) -> np.ndarray:
+        """Predicted returns R (N,) float64 of N trajectories, states[n] of shape (T_n, obs_dim)
+        (and actions[n] (T_n, act_dim) for a state_action model); lengths may differ."""
+        actions_seq: Sequence[np.ndarray | None] = (
+            [None] * len(states) if actions is None else actions
+        )
+        returns = np.empty(len(states), dtype=np.float64)
+        with torch.inference_mode():
+            for start in range(0, len(states), batch_trajectories):
+                stop = start + batch_trajectories
+                steps = [
+                    self._step_inputs(s, a)
+                    for s, a in zip(states[start:stop], actions_seq[start:stop])
+                ]
+                inputs, mask = _pad(steps)
+                returns[start:stop] = masked_returns(self.net, inputs, mask).double().numpy()
+        return returns
+
+    # Saving
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to rebuild this model: dims, config, weights, optimiser state."""
+        config = asdict(self.config)
+        config["hidden_sizes"] = list(self.config.hidden_sizes)
+        return {
+            "format": _FORMAT_NAME,
+            "version": _FORMAT_VERSION,
+            "obs_dim": self.obs_dim,
+            "act_dim": self.act_dim,
+            "config": config,
+            "net": self.net.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+        }
+
+    @classmethod
+    def from_state_dict(cls, state: dict[str, Any]) -> "RewardModel":
+        """The model `state_dict()` described."""
+        if not isinstance(state, dict) or state.get("format") != _FORMAT_NAME:
+            raise UserError("not a custom-behaviors reward model checkpoint")
+        if state.get("version") != _FORMAT_VERSION:
+            raise UserError(
+                f"reward model checkpoint version {state.get('version')}; this custom-behaviors "
+                f"reads version {_FORMAT_VERSION}"
+            )
+        known = {f.name for f in fields(RewardModelConfig)}
+        config = {k: v for k, v in state["config"].items() if k in known}
+        config["hidden_sizes"] = tuple(config["hidden_sizes"])
+        model = cls(state["obs_dim"], state["act_dim"], RewardModelConfig(**config))
+        model.net.load_state_dict(state["net"])
+        model.optimizer.load_state_dict(state["optimizer"])
+        model.net.eval()
+        return model
+
+    def save(self, path: str | Path) -> None:
+        """Write the model to `path` (torch.save of `state_dict()`)."""
+        torch.save(self.state_dict(), Path(path))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "RewardModel":
+        """Read a model written by `save`."""
+        path = Path(path)
+        if not path.is_file():
+            raise UserError(f"no reward model file at {path}")
+        try:
+            state = torch.load(path, map_location="cpu", weights_only=True)
+        except Exception as error:  # torch raises many kinds for a file that is not its own
+            raise UserError(f"{path} is not a reward model checkpoint ({error})") from None
+        try:
+            return cls.from_state_dict(state)
+        except UserError as error:
+            raise UserError(f"{path}: {error}") from None
