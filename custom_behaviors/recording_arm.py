@@ -1,0 +1,159 @@
+"""The 3D half of a recorded episode: the arm from its URDF, the table, the button, the TCP path.
+
+Everything sits under `<root>/scene`, whose implicit frame `tf#<root>/scene` is the world frame
+(metres, z up). The robot's links live in named frames `<root>/<link>` (the URDF tree's frame
+prefix keeps several robots apart in one recording); one static transform ties the URDF's root
+link to the world, the URDF's fixed joints come from `<root>/scene/tf_static`, and every
+actuated joint gets one temporal transform per step on `<root>/scene/joints/<joint name>`.
+All per-step data goes out as one `send_columns` call per entity.
+
+Entities under `<root>/scene`:
+- `robot/...`: the URDF's geometry (see `ROBOT_MESHES`), `joints/<name>`, `robot_base`, `tf_static`;
+- `table`, `button/base` (static), `button/cap` (moves down with the press depth);
+- `tcp_path`: the whole TCP path, each segment coloured by the learned reward (viridis, the
+  episode's lowest reward dark to its highest bright), static so the whole path shows at once;
+- `tcp`: the TCP at the current step, in the same colour.
+"""
+
+from __future__ import annotations
+
+from typing import Literal, Sequence
+
+import numpy as np
+import rerun as rr
+
+from custom_behaviors.episode import EpisodeRecord
+
+RobotMeshes = Literal["visual", "collision"]
+# "visual": the URDF's rendered meshes, true to the look, ~7 MB per episode (COLLADA text).
+# "collision": the hulls and boxes PyBullet collides with, ~0.2 MB per episode; the finger boxes
+# are the very pads whose contacts the teachers judge.
+ROBOT_MESHES: tuple[str, ...] = ("visual", "collision")
+
+# Drawing sizes only (metres), as tasks/push_button.py builds the scene; the core may not import
+# tasks by name, and the episode records only where the button is.
+TABLE_HALF_EXTENTS = (0.6, 0.6, 0.02)
+TABLE_CENTER = (0.4, 0.0, -0.02)
+BUTTON_BASE_RADIUS, BUTTON_BASE_HEIGHT = 0.035, 0.05
+BUTTON_CAP_RADIUS, BUTTON_CAP_HEIGHT = 0.025, 0.02
+
+# Viridis at 0, 1/4, 1/2, 3/4, 1 (matplotlib's table): a colour scale readable in grey too.
+_VIRIDIS = np.array(
+    [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], dtype=np.float64
+)
+
+
+def reward_colors(learned_reward: np.ndarray) -> np.ndarray:
+    """(T, 3) uint8 RGB: viridis over the episode's range of learned reward (flat: mid colour)."""
+    reward = np.asarray(learned_reward, dtype=np.float64)
+    span = float(reward.max() - reward.min())
+    unit = (reward - reward.min()) / span if span > 0 else np.full_like(reward, 0.5)
+    stops = np.linspace(0.0, 1.0, len(_VIRIDIS))
+    return np.stack([np.interp(unit, stops, _VIRIDIS[:, c]) for c in range(3)], axis=1).astype(np.uint8)
+
+
+def log_arm_scene(
+    rec: rr.RecordingStream,
+    root: str,
+    episode: EpisodeRecord,
+    learned_reward: np.ndarray,
+    steps: np.ndarray,
+    urdf_path: str,
+    joint_names: Sequence[str],
+    robot_base_position: np.ndarray,
+    robot_meshes: RobotMeshes,
+) -> None:
+    """Log the 3D scene of one episode under `<root>/scene` (see the module docstring)."""
+    scene = f"{root}/scene"
+    timeline = [rr.TimeColumn("step", sequence=steps)]
+    rec.log(scene, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    _log_robot(rec, root, episode, timeline, urdf_path, joint_names, robot_base_position, robot_meshes)
+
+    rec.log(
+        f"{scene}/table",
+        rr.Boxes3D(half_sizes=[TABLE_HALF_EXTENTS], centers=[TABLE_CENTER], colors=[(204, 178, 153)], fill_mode="solid"),
+        static=True,
+    )
+    button = np.asarray(episode.button_position, dtype=np.float64)  # (T, 3) cap top at rest
+    rec.log(
+        f"{scene}/button/base",
+        rr.Cylinders3D(
+            lengths=[BUTTON_BASE_HEIGHT],
+            radii=[BUTTON_BASE_RADIUS],
+            centers=[(button[0, 0], button[0, 1], BUTTON_BASE_HEIGHT / 2)],
+            colors=[(77, 77, 77)],
+            fill_mode="solid",
+        ),
+        static=True,
+    )
+    rec.log(
+        f"{scene}/button/cap",
+        rr.Cylinders3D.from_fields(lengths=[BUTTON_CAP_HEIGHT], radii=[BUTTON_CAP_RADIUS], colors=[(217, 26, 26)], fill_mode="solid"),
+        static=True,
+    )
+    cap_centers = button - np.array([0.0, 0.0, BUTTON_CAP_HEIGHT / 2])
+    cap_centers[:, 2] -= np.asarray(episode.press_depth, dtype=np.float64)
+    rec.send_columns(f"{scene}/button/cap", indexes=timeline, columns=rr.Cylinders3D.columns(centers=cap_centers))
+
+    tcp = np.asarray(episode.ee_position, dtype=np.float64)
+    colors = reward_colors(learned_reward)
+    if len(tcp) > 1:  # segment i joins steps i and i+1, in the colour of the reward at step i+1
+        segments = np.stack([tcp[:-1], tcp[1:]], axis=1)
+        rec.log(f"{scene}/tcp_path", rr.LineStrips3D(segments, colors=colors[1:], radii=0.003), static=True)
+    rec.send_columns(
+        f"{scene}/tcp",
+        indexes=timeline,
+        columns=rr.Points3D.columns(positions=tcp, colors=colors, radii=np.full(len(tcp), 0.008)),
+    )
+
+
+def _log_robot(
+    rec: rr.RecordingStream,
+    root: str,
+    episode: EpisodeRecord,
+    timeline: list[rr.TimeColumn],
+    urdf_path: str,
+    joint_names: Sequence[str],
+    robot_base_position: np.ndarray,
+    robot_meshes: RobotMeshes,
+) -> None:
+    """The URDF's geometry and fixed joints once, its actuated joints once per step."""
+    if robot_meshes not in ROBOT_MESHES:
+        raise ValueError(f"robot_meshes must be one of {ROBOT_MESHES}, got {robot_meshes!r}")
+    scene = f"{root}/scene"
+    prefix = f"{root.strip('/')}/"
+    # The tree's own entity prefix would become one escaped path part ("a\/b"), so the chunks
+    # are moved under the scene here instead; its static transforms already go where asked.
+    tree = rr.urdf.UrdfTree.from_file_path(urdf_path, frame_prefix=prefix, static_transform_entity_path=f"{scene}/tf_static")
+    unwanted = "collision" if robot_meshes == "visual" else "visual"
+    own = f"/{tree.name}"
+
+    def under_scene(chunk: rr.chunk.Chunk) -> rr.chunk.Chunk:
+        path = chunk.entity_path
+        if path == own or path.startswith(own + "/"):
+            return chunk.with_entity_path(f"{scene}/robot{path[len(own):]}")
+        return chunk
+
+    rec.send_chunks(tree.stream().drop(content=f"{own}/{unwanted}_geometries/**").map(under_scene))
+    rec.log(
+        f"{scene}/robot_base",
+        rr.Transform3D(
+            translation=np.asarray(robot_base_position, dtype=np.float64),
+            parent_frame=f"tf#{scene}",
+            child_frame=f"{prefix}{tree.root_link().name}",
+        ),
+        static=True,
+    )
+    angles = np.asarray(episode.joint_positions, dtype=np.float64)
+    if angles.shape != (len(episode), len(joint_names)):
+        raise ValueError(
+            f"the episode's joint_positions have shape {angles.shape}; expected ({len(episode)}, "
+            f"{len(joint_names)}), one angle per step for each of {list(joint_names)}"
+        )
+    for column, name in enumerate(joint_names):
+        joint = tree.get_joint_by_name(name)
+        if joint is None:
+            raise ValueError(f"joint {name!r} is not in {urdf_path} (robot {tree.name!r})")
+        # clamp=False: draw what the simulator did, even a hair outside the URDF's limits.
+        transforms = joint.compute_transform_columns(angles[:, column], clamp=False)
+        rec.send_columns(f"{scene}/joints/{name}", indexes=timeline, columns=transforms)
