@@ -42,6 +42,7 @@ class TrainingCallback(BaseCallback):
     def __init__(self, trainer: "Trainer") -> None:
         super().__init__()
         self.trainer = trainer
+        self._scoring: dict | None = None
 
     def _on_step(self) -> bool:
         trainer = self.trainer
@@ -50,14 +51,23 @@ class TrainingCallback(BaseCallback):
             episode, scoring = trainer.loop.on_episode(record)
             trainer.run.log("episode", env_steps=steps, **episode)
             if scoring is not None:
-                relabelled = relabel_replay_buffer(self.model.replay_buffer, trainer.loop.model) if trainer.learned.trained else 0
-                trainer.run.log("scoring", env_steps=steps, relabelled=relabelled, **scoring)
+                self._scoring = {"env_steps": steps, **scoring}
         if steps % trainer.config.eval_every == 0:
             trainer.evaluate(steps)
         if steps % trainer.config.checkpoint_every == 0:
             trainer.checkpoint(steps)
         trainer.progress_update(steps)
         return True
+
+    def _on_rollout_end(self) -> None:
+        # SB3 stores a step's transition after `_on_step`: relabel here, once it is in the buffer
+        # and before the next gradient step, so no transition keeps a reward from the old model.
+        if self._scoring is None:
+            return
+        trainer = self.trainer
+        relabelled = relabel_replay_buffer(self.model.replay_buffer, trainer.learned.model) if trainer.learned.trained else 0
+        trainer.run.log("scoring", relabelled=relabelled, **self._scoring)
+        self._scoring = None
 
 
 class Trainer:

@@ -1,0 +1,181 @@
+"""Interactive training end to end, on tiny budgets (seconds, not learning)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from custom_behaviors.cli import main
+from custom_behaviors.scoring_buffer import ScoringBuffer
+from custom_behaviors.training.agents import relabel_replay_buffer
+from custom_behaviors.training.config import TrainConfig
+from custom_behaviors.training.run_directory import RunDirectory
+from custom_behaviors.training.trainer import Trainer
+
+# Small nets and batches keep every run here to seconds; the settings are the real code path.
+TINY = ["--total-steps", "1200", "--warmup-steps", "300", "--eval-every", "600", "--eval-episodes", "2",
+        "--checkpoint-every", "600", "--batch-size", "32", "--net-width", "32", "--reward-updates", "5",
+        "--record-every", "0", "--quiet"]
+
+
+def tiny_config(**overrides: object) -> TrainConfig:
+    values = dict(total_steps=1200, warmup_steps=300, eval_every=600, eval_episodes=2, checkpoint_every=600,
+                  batch_size=32, net_width=32, reward_updates=5, record_every=0)
+    values.update(overrides)
+    return TrainConfig(**values)
+
+
+def test_train_writes_a_complete_run_directory(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    run_dir = tmp_path / "run"
+    assert main(["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY]) == 0
+    out = capsys.readouterr().out
+    assert "style success" in out and "side_press" in out
+    run = RunDirectory.open(run_dir)
+    assert run.config().teacher == "side_press" and run.config().total_steps == 1200
+    for name in ("model.zip", "reward_model.pt", "scores.sqlite", "metrics.jsonl", "checkpoint/agent.zip",
+                 "checkpoint/replay_buffer.pkl", "checkpoint/state.json"):
+        assert (run_dir / name).is_file(), name
+    episodes = run.metrics("episode")
+    assert len(episodes) == 12 and [e["episode"] for e in episodes] == list(range(12))
+    assert {"learned_return", "success", "env_steps"} <= set(episodes[0])
+    evals = run.metrics("eval")
+    assert [e["env_steps"] for e in evals] == [600, 1200]
+    assert {"success", "style_success", "teacher_score", "scores_used"} <= set(evals[-1])
+    with ScoringBuffer(run.scores_path) as buffer:
+        # Stage 1: 5 of every 10 episodes.
+        assert buffer.num_scores_given == 5
+        assert all(len(buffer.history(i)) == 1 for i in range(1, 6))
+    scoring = run.metrics("scoring")
+    assert scoring and scoring[0]["scores_used"] == 5 and scoring[0]["relabelled"] == 1000
+
+
+def test_relabelling_and_the_wrapper_give_the_reward_models_rewards(tmp_path: Path) -> None:
+    config = tiny_config(total_steps=1000, eval_every=10_000, checkpoint_every=10_000)
+    trainer = Trainer(config, RunDirectory.create(tmp_path / "run", config), show_progress=False)
+    trainer.agent.learn(total_timesteps=1000, callback=None)
+    scored = trainer.buffer
+    for index, record in enumerate(trainer.wrapper.pop_finished()[:4]):
+        trajectory = scored.add_trajectory(record.observations, record.actions, episode_index=index)
+        scored.record_score(trajectory, float(index * 2), "side_press")
+    trainer.loop.update_reward_model()
+    buffer = trainer.agent.replay_buffer
+    assert relabel_replay_buffer(buffer, trainer.learned.model) == 1000
+    expected = trainer.learned.model.predict_rewards(buffer.next_observations[:1000, 0])
+    np.testing.assert_allclose(buffer.rewards[:1000, 0], expected, rtol=1e-6)
+    observation = buffer.next_observations[5, 0]
+    via_wrapper = trainer.learned(observation, buffer.actions[5, 0], {}, 0.0)
+    assert via_wrapper == pytest.approx(float(expected[5]), rel=1e-5)
+    trainer.close()
+
+
+def test_td3_trains_through_the_same_path(tmp_path: Path) -> None:
+    assert main(["train", "--teacher", "tip_vertical", "--algorithm", "td3", "--run-dir", str(tmp_path / "td3"), *TINY]) == 0
+    run = RunDirectory.open(tmp_path / "td3")
+    assert run.metrics("scoring")[0]["reward_num_trajectories"] == 5.0
+    assert (tmp_path / "td3" / "model.zip").is_file()
+
+
+def test_same_seed_same_run(tmp_path: Path) -> None:
+    for name in ("a", "b"):
+        config = tiny_config(total_steps=1100, eval_every=1100, checkpoint_every=10_000)
+        Trainer(config, RunDirectory.create(tmp_path / name, config), show_progress=False).train()
+    returns = [[e["learned_return"] for e in RunDirectory.open(tmp_path / n).metrics("episode")] for n in "ab"]
+    assert returns[0] == returns[1]
+    evals = [RunDirectory.open(tmp_path / n).metrics("eval")[-1]["teacher_score"] for n in "ab"]
+    assert evals[0] == evals[1]
+
+
+def test_resume_after_sigkill_keeps_every_score_and_continues(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    args = ["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY]
+    args[args.index("--total-steps") + 1] = "4000"
+    child = subprocess.Popen([sys.executable, "-m", "custom_behaviors.cli", *args],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    scores_path = run_dir / "scores.sqlite"
+    deadline = time.time() + 240
+    before: list[tuple] = []
+    try:
+        while time.time() < deadline and child.poll() is None:
+            time.sleep(0.5)
+            if (run_dir / "checkpoint" / "state.json").is_file() and scores_path.is_file():
+                with sqlite3.connect(scores_path) as db:
+                    before = db.execute("SELECT * FROM score_events ORDER BY seq").fetchall()
+                if len(before) >= 10:
+                    break
+    finally:
+        os.kill(child.pid, signal.SIGKILL)
+        child.wait()
+    assert len(before) >= 10, "the child gave no scores before the deadline"
+    with sqlite3.connect(scores_path) as db:
+        after_kill = db.execute("SELECT * FROM score_events ORDER BY seq").fetchall()
+    assert after_kill[: len(before)] == before  # nothing committed was lost
+
+    assert main(["train", "--resume", str(run_dir), "--quiet"]) == 0
+    with sqlite3.connect(scores_path) as db:
+        final = db.execute("SELECT * FROM score_events ORDER BY seq").fetchall()
+        asked = [row[0] for row in db.execute("SELECT episode_index FROM trajectories")]
+    assert final[: len(after_kill)] == after_kill
+    assert len(final) > len(after_kill)
+    assert len(asked) == len(set(asked))  # no episode was asked about twice
+    state = json.loads((run_dir / "checkpoint" / "state.json").read_text())
+    assert state["env_steps"] == 4000
+
+
+def test_eval_prints_the_cross_teacher_matrix(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    for teacher in ("side_press", "tip_vertical"):
+        config = tiny_config(teacher=teacher, total_steps=400, warmup_steps=200, eval_every=400, checkpoint_every=10_000)
+        Trainer(config, RunDirectory.create(tmp_path / teacher, config), show_progress=False).train()
+    capsys.readouterr()
+    assert main(["eval", str(tmp_path / "side_press"), str(tmp_path / "tip_vertical"), "--episodes", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "cross-teacher matrix" in out
+    matrix = out.split("cross-teacher matrix")[1].splitlines()
+    assert any(line.startswith("side_press (side_press)") for line in matrix)
+    assert any(line.startswith("tip_vertical (tip_vertical)") for line in matrix)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--teacher", "no_such_teacher"], "unknown teacher 'no_such_teacher'; installed teachers: side_press, tip_vertical"),
+        (["--max-scores", "-5"], "--max-scores -5: expected 0 or more"),
+        (["--total-steps", "0"], "--total-steps 0: expected a positive number"),
+    ],
+)
+def test_bad_settings_are_messages(tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], message: str) -> None:
+    assert main(["train", "--run-dir", str(tmp_path / "run"), "--quiet", *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_unknown_label_mode_is_refused_by_argparse(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train", "--label-mode", "fuzzy"])
+    assert exit_info.value.code == 2
+    assert "invalid choice: 'fuzzy'" in capsys.readouterr().err
+
+
+def test_run_dirs_that_are_not_runs_or_are_damaged(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["train", "--resume", str(tmp_path / "missing"), "--quiet"]) == 2
+    assert "is not a run directory" in capsys.readouterr().err
+    damaged = tmp_path / "damaged"
+    damaged.mkdir()
+    (damaged / "config.json").write_text("{not json")
+    assert main(["train", "--resume", str(damaged), "--quiet"]) == 2
+    assert "damaged" in capsys.readouterr().err
+    assert main(["eval", str(damaged)]) == 2
+    busy = tmp_path / "busy"
+    busy.mkdir()
+    (busy / "notes.txt").write_text("mine")
+    assert main(["train", "--run-dir", str(busy), "--quiet"]) == 2
+    assert "already exists and is not empty" in capsys.readouterr().err
+    assert (busy / "notes.txt").read_text() == "mine"  # nothing overwritten
