@@ -3,12 +3,36 @@
 from __future__ import annotations
 
 import contextlib
+import os
+import sys
 from dataclasses import dataclass
 from typing import Iterator, Sequence
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
+
+
+@contextlib.contextmanager
+def _quiet_c_streams() -> Iterator[None]:
+    """Silence what PyBullet's C code prints on import and connect ("pybullet build time",
+    "argv[0]="): it would mix into the CLI's tables. Python-level output is untouched."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, devnull):
+            os.close(fd)
+
+
+with _quiet_c_streams():
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
 
 
 @dataclass(frozen=True)
@@ -33,7 +57,8 @@ class Simulation:
     def __init__(self, timestep: float, substeps: int) -> None:
         if timestep <= 0 or substeps < 1:
             raise ValueError(f"timestep must be > 0 and substeps >= 1, got {timestep}, {substeps}")
-        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        with _quiet_c_streams():
+            self.client = BulletClient(connection_mode=pybullet.DIRECT)
         self.timestep = timestep
         self.substeps = substeps
         self.client.setTimeStep(timestep)
