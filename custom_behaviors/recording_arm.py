@@ -49,7 +49,8 @@ def reward_colors(learned_reward: np.ndarray) -> np.ndarray:
     span = float(reward.max() - reward.min())
     unit = (reward - reward.min()) / span if span > 0 else np.full_like(reward, 0.5)
     stops = np.linspace(0.0, 1.0, len(_VIRIDIS))
-    return np.stack([np.interp(unit, stops, _VIRIDIS[:, c]) for c in range(3)], axis=1).astype(np.uint8)
+    channels = [np.interp(unit, stops, _VIRIDIS[:, channel]) for channel in range(3)]
+    return np.stack(channels, axis=1).astype(np.uint8)
 
 
 def log_arm_scene(
@@ -67,11 +68,16 @@ def log_arm_scene(
     scene = f"{root}/scene"
     timeline = [rr.TimeColumn("step", sequence=steps)]
     rec.log(scene, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    _log_robot(rec, root, episode, timeline, urdf_path, joint_names, robot_base_position, robot_meshes)
+    _log_robot(
+        rec, root, episode, timeline, urdf_path, joint_names, robot_base_position, robot_meshes
+    )
 
     rec.log(
         f"{scene}/table",
-        rr.Boxes3D(half_sizes=[TABLE_HALF_EXTENTS], centers=[TABLE_CENTER], colors=[(204, 178, 153)], fill_mode="solid"),
+        rr.Boxes3D(
+            half_sizes=[TABLE_HALF_EXTENTS], centers=[TABLE_CENTER], colors=[(204, 178, 153)],
+            fill_mode="solid",
+        ),
         static=True,
     )
     button = np.asarray(episode.button_position, dtype=np.float64)  # (T, 3) cap top at rest
@@ -88,18 +94,24 @@ def log_arm_scene(
     )
     rec.log(
         f"{scene}/button/cap",
-        rr.Cylinders3D.from_fields(lengths=[BUTTON_CAP_HEIGHT], radii=[BUTTON_CAP_RADIUS], colors=[(217, 26, 26)], fill_mode="solid"),
+        rr.Cylinders3D.from_fields(  # its centre moves, per step, below
+            lengths=[BUTTON_CAP_HEIGHT], radii=[BUTTON_CAP_RADIUS], colors=[(217, 26, 26)],
+            fill_mode="solid",
+        ),
         static=True,
     )
     cap_centers = button - np.array([0.0, 0.0, BUTTON_CAP_HEIGHT / 2])
     cap_centers[:, 2] -= np.asarray(episode.press_depth, dtype=np.float64)
-    rec.send_columns(f"{scene}/button/cap", indexes=timeline, columns=rr.Cylinders3D.columns(centers=cap_centers))
+    rec.send_columns(
+        f"{scene}/button/cap", indexes=timeline, columns=rr.Cylinders3D.columns(centers=cap_centers)
+    )
 
     tcp = np.asarray(episode.ee_position, dtype=np.float64)
     colors = reward_colors(learned_reward)
     if len(tcp) > 1:  # segment i joins steps i and i+1, in the colour of the reward at step i+1
         segments = np.stack([tcp[:-1], tcp[1:]], axis=1)
-        rec.log(f"{scene}/tcp_path", rr.LineStrips3D(segments, colors=colors[1:], radii=0.003), static=True)
+        path = rr.LineStrips3D(segments, colors=colors[1:], radii=0.003)
+        rec.log(f"{scene}/tcp_path", path, static=True)
     rec.send_columns(
         f"{scene}/tcp",
         indexes=timeline,
@@ -124,7 +136,9 @@ def _log_robot(
     prefix = f"{root.strip('/')}/"
     # The tree's own entity prefix would become one escaped path part ("a\/b"), so the chunks
     # are moved under the scene here instead; its static transforms already go where asked.
-    tree = rr.urdf.UrdfTree.from_file_path(urdf_path, frame_prefix=prefix, static_transform_entity_path=f"{scene}/tf_static")
+    tree = rr.urdf.UrdfTree.from_file_path(
+        urdf_path, frame_prefix=prefix, static_transform_entity_path=f"{scene}/tf_static"
+    )
     unwanted = "collision" if robot_meshes == "visual" else "visual"
     own = f"/{tree.name}"
 

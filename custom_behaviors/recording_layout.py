@@ -26,7 +26,6 @@ def trace_view(root: str, label: str) -> rrb.Container:
             rrb.TimeSeriesView(
                 origin=f"{root}/plots/reward",
                 name="learned reward vs intent",
-                axis_y=rrb.ScalarAxis(range=(-0.05, 1.05)),  # the intent's scale, [0, 1]
                 plot_legend=rrb.Corner2D.LeftTop,
             ),
             rrb.TimeSeriesView(origin=f"{root}/plots/press_depth", name="press depth (mm)"),

@@ -34,7 +34,9 @@ if TYPE_CHECKING:
     from custom_behaviors.recording import EpisodeTrace
 
 FORMAT = "custom-behaviors-traces/1"
-_ARRAY_FIELDS = tuple(entry.name for entry in fields(EpisodeRecord) if entry.name != "touching_links")
+_ARRAY_FIELDS = tuple(
+    entry.name for entry in fields(EpisodeRecord) if entry.name != "touching_links"
+)
 
 
 @dataclass(frozen=True)
@@ -82,7 +84,9 @@ def save_sidecar(
         arrays[f"{key}.episode.touching_links"] = np.array(json.dumps(trace.episode.touching_links))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, partial = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz.partial")
+    handle, partial = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.stem}.", suffix=".npz.partial"
+    )
     try:
         with os.fdopen(handle, "wb") as stream:
             np.savez_compressed(stream, **arrays)
@@ -101,7 +105,9 @@ def load_sidecar(path: Path) -> SidecarContents:
         with np.load(path, allow_pickle=False) as data:
             stored = {key: data[key] for key in data.files}
     except (OSError, ValueError, zipfile.BadZipFile) as error:
-        raise UserError(f"recording {path} cannot be read ({error}); delete it or record it again") from error
+        raise UserError(
+            f"recording {path} cannot be read ({error}); delete it or record it again"
+        ) from error
     if stored.get("format") is None or str(stored["format"]) != FORMAT:
         raise UserError(
             f"{path} is not a custom-behaviors recording sidecar (format "

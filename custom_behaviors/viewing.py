@@ -40,13 +40,10 @@ def _env_steps(path: Path) -> tuple[int, str]:
     return (int(match.group(1)), "") if match else (sys.maxsize, path.stem)
 
 
-def collect_traces(run_dir: Path, episode: int | None = None) -> tuple[list[tuple[str, EpisodeTrace]], SidecarContents]:
-    """Every recorded trace of a run as (entity root, trace), oldest evaluation first.
+def recording_sidecars(run_dir: Path) -> list[Path]:
+    """The sidecars of a run's recordings, oldest evaluation first (view.rrd's own left out).
 
-    `episode` keeps only episode index N of each recording (recordings with fewer episodes are
-    left out). Returns the traces and the newest sidecar (its robot model draws them all).
-    Raises UserError if `run_dir` is not a run directory, has no recordings yet, or no
-    recording has episode N.
+    Raises UserError if `run_dir` is not a directory or holds no recordings yet.
     """
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
@@ -59,10 +56,24 @@ def collect_traces(run_dir: Path, episode: int | None = None) -> tuple[list[tupl
     )
     if not sidecars:
         raise UserError(
-            f"no recordings yet in {recordings_dir(run_dir)}: training writes one (eval_<steps>.rrd "
-            f"with its .npz) at every evaluation; wait for the first evaluation, or check the run "
-            f"directory"
+            f"no recordings yet in {recordings_dir(run_dir)}: training writes one "
+            f"(eval_<steps>.rrd with its .npz) at every evaluation; wait for the first "
+            f"evaluation, or check the run directory"
         )
+    return sidecars
+
+
+def collect_traces(
+    run_dir: Path, episode: int | None = None
+) -> tuple[list[tuple[str, EpisodeTrace]], SidecarContents]:
+    """Every recorded trace of a run as (entity root, trace), oldest evaluation first.
+
+    `episode` keeps only episode index N of each recording (recordings with fewer episodes are
+    left out). Returns the traces and the newest sidecar (its robot model draws them all).
+    Raises UserError if `run_dir` is not a run directory, has no recordings yet, or no
+    recording has episode N.
+    """
+    sidecars = recording_sidecars(run_dir)
     if episode is not None and episode < 0:
         raise UserError(f"--episode must be an episode index >= 0, got {episode}")
     rooted: list[tuple[str, EpisodeTrace]] = []
@@ -122,25 +133,29 @@ def view_run(
         raise UserError(f"view mode must be 'save', 'spawn' or 'serve', got {mode!r}")
     if mode == "spawn" and not has_display():
         raise UserError(
-            "no display for the native viewer (neither DISPLAY nor WAYLAND_DISPLAY is set); use "
-            "--mode serve for the web viewer, or --mode save and open the file where a display is"
+            "no display for the native viewer (neither DISPLAY nor WAYLAND_DISPLAY is set); "
+            "serve the web viewer instead (custom-behaviors view RUN --serve), or write the file "
+            "(without --spawn) and open it with `rerun <file>` where there is a display"
         )
     traces, contents = collect_traces(run_dir, episode)
-    meshes: RobotMeshes = (
-        ("visual" if len(traces) <= VISUAL_MESH_LIMIT else "collision") if robot_meshes == "auto" else robot_meshes
-    )
-    arguments = (traces, contents.urdf_path, contents.joint_names, contents.robot_base_position, meshes)
+    meshes: RobotMeshes
+    if robot_meshes == "auto":
+        meshes = "visual" if len(traces) <= VISUAL_MESH_LIMIT else "collision"
+    else:
+        meshes = robot_meshes
+    robot = (contents.urdf_path, contents.joint_names)
     view_path = write_recording(
-        recordings_dir(run_dir) / f"{VIEW_NAME}.rrd", traces, contents.urdf_path, contents.joint_names,
-        contents.application_id, contents.robot_base_position, meshes,
+        recordings_dir(run_dir) / f"{VIEW_NAME}.rrd", traces, *robot, contents.application_id,
+        contents.robot_base_position, meshes,
     )
+    arguments = (traces, *robot, contents.robot_base_position, meshes)
     if mode == "save":
         return view_path
     live = rr.RecordingStream(contents.application_id)
     if mode == "spawn":
-        live.spawn()
+        live.spawn()  # blocks until the viewer listens
         send_traces(live, VIEW_NAME, *arguments)
-        live.flush()
+        live.flush(timeout_sec=60.0)  # bounded: a viewer that died must not hang the CLI
         return view_path
     server_uri = live.serve_grpc(grpc_port=grpc_port)
     send_traces(live, VIEW_NAME, *arguments)
@@ -149,7 +164,8 @@ def view_run(
     print(f"serving {view_path} to the web viewer (gRPC {server_uri}); Ctrl-C to stop", flush=True)
     stop = stop or threading.Event()
     try:
-        while not stop.wait(timeout=0.5):  # short waits: Ctrl-C lands between them; the servers live as long as `live`
+        # Short waits, so Ctrl-C lands between them. The servers live as long as `live` does.
+        while not stop.wait(timeout=0.5):
             pass
     except KeyboardInterrupt:
         pass

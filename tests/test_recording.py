@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import subprocess
 import threading
 import time
 import urllib.request
@@ -16,7 +17,8 @@ from rerun.chunk import RrdReader
 
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
-from custom_behaviors.recording import FIT_SERIES_NAME, EpisodeTrace, affine_fit, record_episodes
+from custom_behaviors.recording import EpisodeTrace, record_episodes
+from custom_behaviors.recording_series import FIT_SERIES_NAME, affine_fit
 from custom_behaviors.recording_sidecar import load_sidecar
 from custom_behaviors.teacher import load_teacher
 from custom_behaviors.viewing import collect_traces, view_run
@@ -213,6 +215,15 @@ def test_each_trace_has_its_own_root_and_robot_and_the_file_has_a_blueprint(reco
     assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
 
 
+def test_rerun_itself_verifies_the_file(recorded: Path) -> None:
+    """`rerun rrd verify`: the viewer's own loader reads every chunk and knows every component."""
+    import rerun_cli
+
+    executable = Path(rerun_cli.__file__).with_name("rerun")
+    result = subprocess.run([str(executable), "rrd", "verify", str(recorded)], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
 def test_sidecar_holds_the_same_arrays(recorded: Path, tip_trace: EpisodeTrace, side_trace: EpisodeTrace, env: Any) -> None:
     contents = load_sidecar(recorded.with_suffix(".npz"))
     assert contents.joint_names == tuple(env.robot.joint_names)
@@ -317,3 +328,19 @@ def test_view_serves_the_web_viewer_until_stopped(run_dir: Path) -> None:
         stop.set()
         server.join(timeout=10.0)
     assert not server.is_alive() and done == [run_dir / "recordings" / "view.rrd"]
+
+
+def test_reward_plot_script_draws_a_png_from_a_sidecar(run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import importlib.util
+
+    script = Path(__file__).resolve().parents[1] / "docs" / "make_reward_plot.py"
+    spec = importlib.util.spec_from_file_location("make_reward_plot", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    out = tmp_path / "plot.png"
+    assert module.main([str(run_dir), "--out", str(out), "--recording", "eval_900", "--episode", "1"]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+    assert module.pick_trace(run_dir, None, 0).label == "eval 20000 steps / episode 1"  # newest: eval_10000
+    assert module.main([str(run_dir), "--out", str(out), "--episode", "7"]) == 2
+    assert "out of range" in capsys.readouterr().err
