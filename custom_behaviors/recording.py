@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -31,7 +30,7 @@ from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.recording_arm import RobotMeshes, log_arm_scene
 from custom_behaviors.recording_layout import blueprint_for
 from custom_behaviors.recording_series import log_series
-from custom_behaviors.recording_sidecar import save_sidecar, sidecar_path
+from custom_behaviors.recording_sidecar import partial_path, save_sidecar, sidecar_path
 
 
 @dataclass(frozen=True)
@@ -103,10 +102,7 @@ def write_recording(
     """Write (entity root, trace) pairs and their blueprint to the .rrd `path`, atomically."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, partial = tempfile.mkstemp(
-        dir=path.parent, prefix=f".{path.stem}.", suffix=".rrd.partial"
-    )
-    os.close(handle)
+    partial = partial_path(path)
     rec = rr.RecordingStream(application_id)  # our own stream: never the process-global one
     try:
         rec.save(partial)

@@ -77,17 +77,22 @@ def log_series(
     fit = affine_fit(learned_reward, intent)
     depth_mm = 1000.0 * np.asarray(episode.press_depth, dtype=np.float64)
     contact = contact_codes(episode).astype(np.float64)
-    series = {  # entity: (values, series name, colour)
-        "reward/intent": (np.asarray(intent, np.float64), f"intent ({teacher})", (230, 120, 20)),
-        "reward/learned_fit": (fit.apply(learned_reward), FIT_SERIES_NAME, (31, 119, 180)),
-        "press_depth": (depth_mm, "press depth (mm)", (120, 120, 120)),
-        "contact": (contact, f"contact: {CONTACT_LEGEND}", (44, 160, 44)),
+    # entity: (values, series name, colour, width in points). The intent is drawn wide, so a
+    # close fit on top of it still shows both.
+    intent = np.asarray(intent, dtype=np.float64)
+    series = {
+        "reward/intent": (intent, f"intent ({teacher})", (230, 120, 20), 4.0),
+        "reward/learned_fit": (fit.apply(learned_reward), FIT_SERIES_NAME, (31, 119, 180), 1.5),
+        "press_depth": (depth_mm, "press depth (mm)", (120, 120, 120), 1.5),
+        "contact": (contact, f"contact: {CONTACT_LEGEND}", (44, 160, 44), 1.5),
     }
-    for name, (values, title, color) in series.items():
+    for name, (values, title, color, width) in series.items():
         path = f"{root}/plots/{name}"
         # The contact kind is a category: hold it between steps instead of drawing ramps.
         interpolation = "StepAfter" if name == "contact" else None
-        style = rr.SeriesLines(names=title, colors=color, interpolation_mode=interpolation)
+        style = rr.SeriesLines(
+            names=title, colors=color, widths=width, interpolation_mode=interpolation
+        )
         rec.log(path, style, static=True)
         rec.send_columns(path, indexes=timeline, columns=rr.Scalars.columns(scalars=values))
     note = (

@@ -20,6 +20,7 @@ import hashlib
 import json
 import os
 import tempfile
+import uuid
 import zipfile
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -55,6 +56,15 @@ def sidecar_path(rrd_path: Path) -> Path:
     return Path(rrd_path).with_suffix(".npz")
 
 
+def partial_path(path: Path) -> Path:
+    """A hidden, unique name beside `path` to write to before renaming it into place.
+
+    Not `tempfile.mkstemp`: its files are private (mode 0600), and a run's recordings are for
+    whoever may read the run directory.
+    """
+    return path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.partial")
+
+
 def save_sidecar(
     path: Path,
     traces: Sequence["EpisodeTrace"],
@@ -84,11 +94,9 @@ def save_sidecar(
         arrays[f"{key}.episode.touching_links"] = np.array(json.dumps(trace.episode.touching_links))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, partial = tempfile.mkstemp(
-        dir=path.parent, prefix=f".{path.stem}.", suffix=".npz.partial"
-    )
+    partial = partial_path(path)
     try:
-        with os.fdopen(handle, "wb") as stream:
+        with open(partial, "wb") as stream:
             np.savez_compressed(stream, **arrays)
         os.replace(partial, path)
     except BaseException:

@@ -61,7 +61,11 @@ def plot_trace(trace: EpisodeTrace, out: Path) -> Path:
     figure, (reward_axis, press_axis) = plt.subplots(
         2, 1, figsize=(8, 5.5), sharex=True, gridspec_kw={"height_ratios": [2, 1]}
     )
-    reward_axis.plot(steps, trace.intent, color="tab:orange", label=f"intent ({trace.teacher})")
+    # The intent wide and pale beneath, so a close fit on top of it still shows both.
+    reward_axis.plot(
+        steps, trace.intent, color="tab:orange", linewidth=4, alpha=0.6,
+        label=f"intent ({trace.teacher})",
+    )
     reward_axis.plot(
         steps, fit.apply(trace.learned_reward), color="tab:blue",
         label=f"{FIT_SERIES_NAME}: {fit.scale:.3g} r + {fit.offset:.3g}",
@@ -76,6 +80,8 @@ def plot_trace(trace: EpisodeTrace, out: Path) -> Path:
 
     depth_mm = 1000.0 * np.asarray(trace.episode.press_depth)
     press_axis.plot(steps, depth_mm, color="0.3", label="press depth (mm)")
+    top = max(1.0, 1.1 * float(depth_mm.max()))  # depth is >= 0; a flat zero stays at the bottom
+    press_axis.set_ylim(-0.05 * top, top)
     press_axis.set_ylabel("press depth (mm)")
     press_axis.set_xlabel("step")
     press_axis.grid(alpha=0.3)

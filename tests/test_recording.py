@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import socket
+import stat
 import subprocess
 import threading
 import time
@@ -222,6 +224,14 @@ def test_rerun_itself_verifies_the_file(recorded: Path) -> None:
     executable = Path(rerun_cli.__file__).with_name("rerun")
     result = subprocess.run([str(executable), "rrd", "verify", str(recorded)], capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_files_get_the_usual_permissions_and_no_partial_files_stay(recorded: Path) -> None:
+    umask = os.umask(0)
+    os.umask(umask)
+    for path in (recorded, recorded.with_suffix(".npz")):
+        assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask  # not tempfile's private 0600
+    assert sorted(p.name for p in recorded.parent.iterdir()) == ["eval_20000.npz", "eval_20000.rrd"]
 
 
 def test_sidecar_holds_the_same_arrays(recorded: Path, tip_trace: EpisodeTrace, side_trace: EpisodeTrace, env: Any) -> None:
