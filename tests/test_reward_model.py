@@ -1,0 +1,185 @@
+"""The reward net r_theta: shape of the net, masking, determinism, saving, and learning.
+
+The learning tests use a synthetic problem with a known per-step reward: states in R^8 move
+along noisy straight paths of 50-100 steps; the true reward is tanh(w . s); a trajectory's
+score is its true return mapped linearly to 0-10. They train a 3 x 64 net (the default
+3 x 256 is ~8x slower on these CPUs and is timed in benchmarks/reward_speed.py).
+"""
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Iterator, NamedTuple
+
+import numpy as np
+import pytest
+import torch
+from scipy.stats import kendalltau
+from torch import nn
+
+from custom_behaviors.errors import UserError
+from custom_behaviors.reward_model import RewardModel, RewardModelConfig, masked_returns
+from custom_behaviors.scoring_buffer import ScoredSet
+
+OBS_DIM, ACT_DIM = 8, 2
+SMALL = RewardModelConfig(hidden_sizes=(64, 64, 64))
+
+
+@pytest.fixture(autouse=True)
+def one_thread() -> Iterator[None]:
+    # One thread: the figures below hold whatever the thread count, but on 2 busy cores two
+    # torch threads fight each other and the learning tests run ~10x slower.
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def _scored(states: list[np.ndarray], scores: np.ndarray) -> ScoredSet:
+    actions = [np.zeros((len(s), ACT_DIM), dtype=np.float32) for s in states]
+    return ScoredSet(np.arange(len(states)), states, actions, np.asarray(scores, float), ["t"] * len(states))
+
+
+class Problem(NamedTuple):
+    train: list[np.ndarray]
+    test: list[np.ndarray]
+    train_returns: np.ndarray
+    test_returns: np.ndarray
+    scores: np.ndarray  # of train, 0-10
+
+
+@pytest.fixture(scope="module")
+def problem() -> Problem:
+    rng = np.random.default_rng(0)
+    w = rng.normal(size=OBS_DIM) / np.sqrt(OBS_DIM)
+    states = []
+    for _ in range(300):
+        steps = int(rng.integers(50, 101))
+        start, end = rng.normal(size=OBS_DIM), rng.normal(size=OBS_DIM)
+        along = np.linspace(0.0, 1.0, steps)[:, None]
+        path = start + along * (end - start) + rng.normal(scale=0.1, size=(steps, OBS_DIM))
+        states.append(path.astype(np.float32))
+    returns = np.array([np.tanh(s @ w).sum() for s in states])
+    scores = 10 * (returns - returns.min()) / (returns.max() - returns.min())
+    return Problem(states[:100], states[100:], returns[:100], returns[100:], scores[:100])
+
+
+def _fidelity(problem: Problem, scores: np.ndarray, label_mode: str, steps: int) -> float:
+    """Kendall tau between learned and true returns of the 200 held-out trajectories."""
+    model = RewardModel(OBS_DIM, ACT_DIM, replace(SMALL, label_mode=label_mode))
+    stats = model.update(_scored(problem.train, scores), steps, np.random.default_rng(1))
+    assert np.isfinite(stats["loss"]) and 0.0 <= stats["accuracy"] <= 1.0
+    return float(kendalltau(model.predict_returns(problem.test), problem.test_returns).statistic)
+
+
+def test_the_net_is_the_papers() -> None:
+    model = RewardModel(26, 4)
+    layers = list(model.net.body)
+    linears = [m for m in layers if isinstance(m, nn.Linear)]
+    assert [(m.in_features, m.out_features) for m in linears] == [(26, 256), (256, 256), (256, 256), (256, 1)]
+    assert sum(isinstance(m, nn.LeakyReLU) for m in layers) == 3 and isinstance(layers[-1], nn.Tanh)
+    with_actions = RewardModel(26, 4, RewardModelConfig(input="state_action"))
+    assert with_actions.net.body[0].in_features == 30
+    assert model.optimizer.param_groups[0]["lr"] == 1e-3 and model.config.batch_size == 128
+
+
+def test_predicted_rewards_are_bounded_per_transition() -> None:
+    model = RewardModel(OBS_DIM, ACT_DIM, SMALL)
+    states = np.random.default_rng(0).normal(scale=50, size=(1000, OBS_DIM))
+    rewards = model.predict_rewards(states, batch_size=300)  # chunks of 300, a short last one
+    assert rewards.shape == (1000,) and rewards.dtype == np.float32
+    assert np.all(np.abs(rewards) <= 1.0)
+    np.testing.assert_allclose(rewards[:10], model.predict_rewards(states[:10]), rtol=1e-5, atol=1e-6)
+    state_action = RewardModel(OBS_DIM, ACT_DIM, replace(SMALL, input="state_action"))
+    with pytest.raises(ValueError, match="actions"):
+        state_action.predict_rewards(states)
+    assert state_action.predict_rewards(states, np.zeros((1000, ACT_DIM))).shape == (1000,)
+    with pytest.raises(ValueError, match="shape"):
+        model.predict_rewards(np.zeros((5, OBS_DIM + 1)))
+
+
+def test_padding_never_changes_a_return() -> None:
+    model = RewardModel(OBS_DIM, ACT_DIM, SMALL)
+    rng = np.random.default_rng(1)
+    short, long = rng.normal(size=(7, OBS_DIM)), rng.normal(size=(90, OBS_DIM))
+    alone = model.predict_returns([short])[0]
+    together = model.predict_returns([long, short])
+    assert together[1] == pytest.approx(alone, rel=1e-5, abs=1e-5)
+    assert alone == pytest.approx(float(model.predict_rewards(short).sum()), rel=1e-5, abs=1e-5)
+    # The mask, not the zeros, removes padding: garbage in the padded steps changes nothing.
+    inputs = torch.full((1, 20, OBS_DIM), 1e3)
+    inputs[0, :7] = torch.from_numpy(short.astype(np.float32))
+    mask = torch.zeros(1, 20)
+    mask[0, :7] = 1.0
+    with torch.inference_mode():
+        assert float(masked_returns(model.net, inputs, mask)[0]) == pytest.approx(alone, rel=1e-5)
+
+
+def test_the_same_seed_gives_the_same_model(problem: Problem) -> None:
+    scored = _scored(problem.train[:20], problem.scores[:20])
+    torch.manual_seed(123)
+    outside = torch.rand(1)
+    models = [RewardModel(OBS_DIM, ACT_DIM, replace(SMALL, seed=s)) for s in (7, 7, 8)]
+    torch.manual_seed(123)
+    assert torch.equal(torch.rand(1), outside), "building a model moved the global torch RNG"
+    for model in models:
+        model.update(scored, 3, np.random.default_rng(0))
+    a, b, c = (m.net.state_dict() for m in models)
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert not all(torch.equal(a[k], c[k]) for k in a)
+
+
+def test_save_and_load_round_trip(tmp_path: Path, problem: Problem) -> None:
+    config = replace(SMALL, input="state_action", label_mode="soft", pair_sampling="entropy", seed=3)
+    model = RewardModel(OBS_DIM, ACT_DIM, config)
+    scored = _scored(problem.train[:20], problem.scores[:20])
+    model.update(scored, 2, np.random.default_rng(0))
+    model.save(tmp_path / "reward_model.pt")
+    loaded = RewardModel.load(tmp_path / "reward_model.pt")
+    assert loaded.config == config and (loaded.obs_dim, loaded.act_dim) == (OBS_DIM, ACT_DIM)
+    states, actions = problem.test[0], np.ones((len(problem.test[0]), ACT_DIM))
+    np.testing.assert_array_equal(loaded.predict_rewards(states, actions), model.predict_rewards(states, actions))
+    # The optimiser state comes back too: one more identical update stays identical.
+    model.update(scored, 1, np.random.default_rng(5))
+    loaded.update(scored, 1, np.random.default_rng(5))
+    np.testing.assert_array_equal(loaded.predict_rewards(states, actions), model.predict_rewards(states, actions))
+
+
+def test_bad_checkpoints_and_configs_are_refused(tmp_path: Path) -> None:
+    (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(UserError, match="not a reward model checkpoint"):
+        RewardModel.load(tmp_path / "junk.pt")
+    torch.save({"weights": torch.zeros(2)}, tmp_path / "other.pt")
+    with pytest.raises(UserError, match="not a custom-behaviors reward model"):
+        RewardModel.load(tmp_path / "other.pt")
+    with pytest.raises(UserError, match="no reward model file"):
+        RewardModel.load(tmp_path / "missing.pt")
+    with pytest.raises(UserError, match="label_mode"):
+        RewardModelConfig(label_mode="fuzzy")  # type: ignore[arg-type]
+    with pytest.raises(UserError, match="input"):
+        RewardModelConfig(input="pixels")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="at least 2"):
+        RewardModel(OBS_DIM, ACT_DIM, SMALL).update(_scored([np.zeros((5, OBS_DIM))], [3.0]), 1, np.random.default_rng(0))
+
+
+def test_learned_returns_rank_held_out_trajectories(problem: Problem) -> None:
+    # Hard labels: on clean scores they give the best ranking (see the next test).
+    assert _fidelity(problem, problem.scores, "hard", steps=300) >= 0.9
+
+
+@pytest.mark.slow
+def test_adaptive_labels_lose_less_fidelity_to_noisy_scores_than_hard_ones(problem: Problem) -> None:
+    # Noise as in the paper's robustness study: s' ~ N(s, 0.8), in steps of 0.5, clipped.
+    rng = np.random.default_rng(2)
+    noisy = np.clip(np.round((problem.scores + rng.normal(scale=np.sqrt(0.8), size=100)) * 2) / 2, 0, 10)
+    tau = {
+        (mode, kind): _fidelity(problem, scores, mode, steps=200)
+        for mode in ("hard", "adaptive")
+        for kind, scores in (("clean", problem.scores), ("noisy", noisy))
+    }
+    loss_hard = tau["hard", "clean"] - tau["hard", "noisy"]
+    loss_adaptive = tau["adaptive", "clean"] - tau["adaptive", "noisy"]
+    assert loss_adaptive <= loss_hard, tau
+    # Measured (5 seeds): adaptive labels cap each pair's Bradley-Terry logit, so on this
+    # problem they rank 0.01-0.04 below hard ones even with noise; not more than that.
+    assert tau["adaptive", "noisy"] >= tau["hard", "noisy"] - 0.05, tau
+    assert tau["adaptive", "noisy"] >= 0.6, tau
