@@ -16,10 +16,8 @@ may be gone by the time someone views an old run.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
-import tempfile
 import uuid
 import zipfile
 from dataclasses import dataclass, fields
@@ -28,6 +26,7 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
+from custom_behaviors.cached_files import text_file
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
 
@@ -152,11 +151,4 @@ def _existing_urdf(path: str, text: str) -> str:
     """`path` if it still holds `text`, else `text` written once to the temp directory."""
     if Path(path).is_file() and Path(path).read_text() == text:
         return path
-    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
-    restored = Path(tempfile.gettempdir()) / "custom-behaviors-urdf" / f"recorded-{digest}.urdf"
-    if not restored.is_file():
-        restored.parent.mkdir(parents=True, exist_ok=True)
-        partial = restored.with_suffix(f".{os.getpid()}.partial")
-        partial.write_text(text)
-        os.replace(partial, restored)
-    return str(restored)
+    return text_file("recorded", text)

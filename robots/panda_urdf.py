@@ -8,12 +8,11 @@ those of the body the simulator moves. Nothing is copied into the repository: th
 from __future__ import annotations
 
 import functools
-import hashlib
 import os
-import tempfile
 from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
 
+from custom_behaviors.cached_files import text_file
 from custom_behaviors.errors import UserError
 
 _PANDA_URDF = "example-robot-data/robots/panda_description/urdf/panda.urdf"
@@ -43,19 +42,5 @@ def panda_urdf_text() -> str:
 
 @functools.lru_cache(maxsize=1)
 def panda_urdf_path() -> str:
-    """A file holding `panda_urdf_text()`, for loaders that need a path (PyBullet, rerun).
-
-    Written once per content hash to the temp directory, atomically, so parallel processes
-    never read a half-written file.
-    """
-    text = panda_urdf_text()
-    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
-    directory = Path(tempfile.gettempdir()) / "custom-behaviors-urdf"  # not an importable name
-    directory.mkdir(parents=True, exist_ok=True)
-    path = directory / f"panda-{digest}.urdf"
-    if not path.is_file():
-        handle, partial = tempfile.mkstemp(dir=directory, suffix=".urdf.partial")
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-        os.replace(partial, path)
-    return str(path)
+    """A file holding `panda_urdf_text()`, for loaders that need a path (PyBullet, rerun)."""
+    return text_file("panda", panda_urdf_text())

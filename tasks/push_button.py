@@ -9,14 +9,11 @@ table in `region` (metres, world frame). Success: the cap is pushed more than
 
 from __future__ import annotations
 
-import hashlib
-import os
-import tempfile
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from custom_behaviors.cached_files import text_file
 from custom_behaviors.contracts import Task, ToolState
 from custom_behaviors.sim import Simulation
 
@@ -52,15 +49,8 @@ _BUTTON_URDF = f"""<?xml version="1.0"?>
 
 
 def _button_urdf_path() -> str:
-    """The button's URDF written once to the temp directory (PyBullet loads from a path)."""
-    digest = hashlib.sha256(_BUTTON_URDF.encode()).hexdigest()[:16]
-    path = Path(tempfile.gettempdir()) / "custom-behaviors-urdf" / f"button-{digest}.urdf"
-    if not path.is_file():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_suffix(f".{os.getpid()}.partial")
-        partial.write_text(_BUTTON_URDF)
-        os.replace(partial, path)
-    return str(path)
+    """The button's URDF as a file (PyBullet loads from a path)."""
+    return text_file("button", _BUTTON_URDF)
 
 
 class PushButton(Task):
