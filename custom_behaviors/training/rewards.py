@@ -12,8 +12,17 @@ import numpy as np
 
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
+from custom_behaviors.noisy_teacher import NoisyTeacher
 from custom_behaviors.reward_model import RewardModel
 from custom_behaviors.teacher import ScriptedTeacher, Teacher
+
+
+def intent_source(teacher: Teacher) -> ScriptedTeacher | None:
+    """The scripted teacher whose per-step intent stands behind `teacher`'s scores, if any
+    (a noisy teacher's intent is its wrapped teacher's: noise is on scores, not intent)."""
+    if isinstance(teacher, NoisyTeacher):
+        teacher = teacher.teacher
+    return teacher if isinstance(teacher, ScriptedTeacher) else None
 
 
 class StepReward(Protocol):
@@ -38,11 +47,12 @@ class TrueReward:
     """The teacher's own per-step intent: the paper's 'SAC with true reward' yardstick."""
 
     def __init__(self, teacher: Teacher) -> None:
-        if not isinstance(teacher, ScriptedTeacher):
+        scripted = intent_source(teacher)
+        if scripted is None:
             raise UserError(
                 f"--reward true needs a scripted teacher with a per-step intent; {teacher.name!r} has none"
             )
-        self.teacher = teacher
+        self.teacher = scripted
 
     def __call__(self, next_observation: np.ndarray, action: np.ndarray, info: Mapping[str, Any], env_reward: float) -> float:
         step = EpisodeRecord.from_steps([next_observation], [action], [info])

@@ -15,17 +15,18 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from tqdm import tqdm
 
 from custom_behaviors.env import PushButtonEnv
+from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.noisy_teacher import NoisyTeacher
 from custom_behaviors.reward_model import RewardModel, RewardModelConfig
 from custom_behaviors.scoring_buffer import ScoringBuffer
-from custom_behaviors.teacher import ScriptedTeacher, Teacher, load_teacher
+from custom_behaviors.teacher import Teacher, load_teacher
 from custom_behaviors.training import run_directory as layout
 from custom_behaviors.training.agents import load_agent, make_agent, relabel_replay_buffer
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.evaluation import TeacherMetrics, judge, run_policy
 from custom_behaviors.training.feedback_env import FeedbackEnv
 from custom_behaviors.training.feedback_loop import FeedbackLoop
-from custom_behaviors.training.rewards import LearnedReward, SparseReward, StepReward, TrueReward
+from custom_behaviors.training.rewards import LearnedReward, SparseReward, StepReward, TrueReward, intent_source
 from custom_behaviors.training.run_directory import RunDirectory
 
 
@@ -86,8 +87,7 @@ class Trainer:
             input=config.reward_input, label_mode=config.label_mode,
             pair_sampling=config.pair_sampling, seed=config.seed,
         )))
-        reward: StepReward = {"learned": self.learned, "true": None, "sparse": SparseReward()}[config.reward] or TrueReward(self.teacher)
-        self.wrapper = FeedbackEnv(self.env, reward)
+        self.wrapper = FeedbackEnv(self.env, self._step_reward())
         self.vec_env = DummyVecEnv([lambda: self.wrapper])
         self.agent = make_agent(config, self.vec_env)
         self.loop = FeedbackLoop(config, self.teacher, self.buffer, self.learned, np.random.default_rng(config.seed))
@@ -97,6 +97,13 @@ class Trainer:
         self.last_eval: dict[str, Any] = {}
         self.evaluations = 0
         self.bar: tqdm | None = None
+
+    def _step_reward(self) -> StepReward:
+        if self.config.reward == "learned":
+            return self.learned
+        if self.config.reward == "true":
+            return TrueReward(self.teacher)
+        return SparseReward()
 
     # Resume
 
@@ -165,12 +172,12 @@ class Trainer:
         self.evaluations += 1
         return metrics
 
-    def record(self, steps: int, episodes: list) -> None:
-        if not isinstance(self.teacher, ScriptedTeacher) and not isinstance(getattr(self.teacher, "teacher", None), ScriptedTeacher):
+    def record(self, steps: int, episodes: list[EpisodeRecord]) -> None:
+        scripted = intent_source(self.teacher)
+        if scripted is None:
             return  # a teacher with no per-step intent has nothing to set beside the learned reward
         from custom_behaviors.recording import EpisodeTrace, record_episodes
 
-        scripted = self.teacher if isinstance(self.teacher, ScriptedTeacher) else self.teacher.teacher
         model = self.learned.model
         traces = [
             EpisodeTrace(
