@@ -179,3 +179,21 @@ def test_run_dirs_that_are_not_runs_or_are_damaged(tmp_path: Path, capsys: pytes
     assert main(["train", "--run-dir", str(busy), "--quiet"]) == 2
     assert "already exists and is not empty" in capsys.readouterr().err
     assert (busy / "notes.txt").read_text() == "mine"  # nothing overwritten
+
+
+def test_true_reward_is_the_teachers_per_step_intent(env) -> None:  # noqa: ANN001 (fixture)
+    from custom_behaviors.noisy_teacher import NoisyTeacher
+    from custom_behaviors.teacher import load_teacher
+    from custom_behaviors.training.rewards import TrueReward
+    from tests.scripted_presses import run_episode, side_press
+
+    teacher = load_teacher("side_press")
+    episode = run_episode(env, side_press, seed=4)
+    # Noise is on scores only: the true reward of a noisy teacher is still the clean intent.
+    reward = TrueReward(NoisyTeacher(teacher, 0.8, seed=0))
+    infos = [{name: getattr(episode, name)[t] for name in (
+        "ee_position", "fingertip_position", "approach_axis", "gripper_x_axis", "gripper_y_axis",
+        "button_position", "press_depth", "fingertip_contact", "side_contact", "is_success",
+        "joint_positions")} | {"touching_links": episode.touching_links[t]} for t in range(len(episode))]
+    per_step = [reward(episode.observations[t], episode.actions[t], infos[t], 0.0) for t in range(len(episode))]
+    np.testing.assert_allclose(per_step, teacher.intent(episode), rtol=1e-9)
