@@ -26,7 +26,8 @@ def scored_set(num_trajectories: int, rng: np.random.Generator) -> ScoredSet:
     states = [rng.normal(size=(STEPS, OBS_DIM)).astype(np.float32) for _ in range(num_trajectories)]
     actions = [np.zeros((STEPS, ACT_DIM), dtype=np.float32) for _ in range(num_trajectories)]
     scores = np.round(rng.uniform(0, 10, num_trajectories) * 2) / 2
-    return ScoredSet(np.arange(num_trajectories), states, actions, scores, ["bench"] * num_trajectories)
+    ids = np.arange(num_trajectories)
+    return ScoredSet(ids, states, actions, scores, ["bench"] * num_trajectories)
 
 
 def update_rate(num_trajectories: int, num_steps: int) -> float:
@@ -57,7 +58,7 @@ def main() -> None:
     parser.add_argument("--trajectories", type=int, nargs="+", default=[100, 1000])
     parser.add_argument("--update-steps", type=int, default=20)
     parser.add_argument("--transitions", type=int, default=1_000_000)
-    parser.add_argument("--relabel-batches", type=int, nargs="+", default=[4096, 16384, 65536])
+    parser.add_argument("--relabel-batches", type=int, nargs="+", default=[1024, 4096, 16384])
     args = parser.parse_args()
     print(f"torch {torch.__version__}, {torch.backends.cpu.get_cpu_capability()}")
     for threads in args.threads:
@@ -68,8 +69,8 @@ def main() -> None:
                   f"{n} scored: {rate:.1f} steps/s")
         for batch in args.relabel_batches:
             rate = relabel_rate(args.transitions, batch)
-            print(f"threads {threads}: relabel {args.transitions:,} transitions, chunks of {batch}: "
-                  f"{rate:,.0f} transitions/s ({args.transitions / rate:.2f} s)")
+            print(f"threads {threads}: relabel {args.transitions:,} transitions, chunks of "
+                  f"{batch}: {rate:,.0f} transitions/s ({args.transitions / rate:.2f} s)")
 
 
 if __name__ == "__main__":

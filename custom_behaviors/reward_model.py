@@ -112,12 +112,12 @@ class RewardNet(nn.Module):
 
 
 def masked_returns(net: RewardNet, inputs: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-    """Returns (B,) of padded trajectories (B, T_max, in_dim); mask (B, T_max) is 1 on real steps."""
+    """Returns (B,) of padded trajectories (B, T_max, in_dim); mask (B, T_max): 1 on real steps."""
     return (net(inputs) * mask).sum(dim=-1)
 
 
 def _pad(steps: Sequence[np.ndarray]) -> tuple[torch.Tensor, torch.Tensor]:
-    """Stack per-trajectory inputs (T_n, in_dim) into (B, T_max, in_dim) zeros-padded, and a mask."""
+    """Per-trajectory inputs (T_n, in_dim) zero-padded to (B, T_max, in_dim), and their mask."""
     lengths = [s.shape[0] for s in steps]
     padded = np.zeros((len(steps), max(lengths), steps[0].shape[1]), dtype=np.float32)
     mask = np.zeros((len(steps), max(lengths)), dtype=np.float32)
@@ -130,7 +130,9 @@ def _pad(steps: Sequence[np.ndarray]) -> tuple[torch.Tensor, torch.Tensor]:
 class RewardModel:
     """r_theta with its Adam optimiser: trains on a `ScoredSet`, relabels transitions."""
 
-    def __init__(self, obs_dim: int, act_dim: int, config: RewardModelConfig = RewardModelConfig()) -> None:
+    def __init__(
+        self, obs_dim: int, act_dim: int, config: RewardModelConfig = RewardModelConfig()
+    ) -> None:
         self.obs_dim, self.act_dim, self.config = int(obs_dim), int(act_dim), config
         in_dim = self.obs_dim + (self.act_dim if config.input == "state_action" else 0)
         # The weights depend on the seed only, and the caller's global torch RNG is untouched.
@@ -142,7 +144,7 @@ class RewardModel:
     # Inputs
 
     def _step_inputs(self, states: np.ndarray, actions: np.ndarray | None) -> np.ndarray:
-        """Per-step net inputs (T, in_dim) float32 from states (T, obs_dim), actions (T, act_dim)."""
+        """Net inputs (T, in_dim) float32 from states (T, obs_dim) and actions (T, act_dim)."""
         # Contiguous rows: a replay buffer hands over strided views (N, n_envs, obs_dim)[:, 0].
         states = np.ascontiguousarray(states, dtype=np.float32)
         if states.ndim != 2 or states.shape[1] != self.obs_dim:
@@ -170,15 +172,20 @@ class RewardModel:
 
     # Training
 
-    def update(self, scored: ScoredSet, num_steps: int, rng: np.random.Generator) -> dict[str, float]:
+    def update(
+        self, scored: ScoredSet, num_steps: int, rng: np.random.Generator
+    ) -> dict[str, float]:
         """Take `num_steps` Adam steps, each on `config.batch_size` pairs drawn from `scored`.
 
-        Returns the means over the steps of "loss" (cross-entropy, nats per pair) and
-        "accuracy" (fraction of pairs with a non-tie label whose preferred side has the larger
-        predicted return), and "num_trajectories". "entropy" pair sampling ranks its
+        Input normalisation is refitted to `scored` first. Returns "loss" (cross-entropy, nats
+        per pair, mean over the steps), "accuracy" (of the pairs with a non-tie label, the
+        fraction whose preferred side had the larger return when the step was taken; NaN if
+        every label was a tie) and "num_trajectories". "entropy" pair sampling ranks its
         candidates by the model as it is when the update starts.
         """
         n = len(scored)
+        if num_steps < 0:
+            raise ValueError(f"num_steps must be >= 0, got {num_steps}")
         if n < 2:
             raise ValueError(f"the reward model needs at least 2 scored trajectories, got {n}")
         cfg = self.config
@@ -209,7 +216,8 @@ class RewardModel:
         )
         labels_t = torch.from_numpy(labels.astype(np.float32))
 
-        losses, accuracies = [], []
+        losses: list[float] = []
+        agreed = decided_pairs = 0
         self.net.train()
         for step in range(num_steps):
             # Each trajectory in the batch is run through the net once, cut to the batch's longest.
@@ -227,20 +235,20 @@ class RewardModel:
                 target = labels_t[step, :, 1]
                 decided = target != 0.5
                 agree = (logits[:, 1] > logits[:, 0]) == (target > 0.5)
-                accuracy = agree[decided].float().mean() if bool(decided.any()) else torch.tensor(1.0)
+                agreed += int(agree[decided].sum())
+                decided_pairs += int(decided.sum())
             losses.append(loss.item())
-            accuracies.append(float(accuracy))
         self.net.eval()
         return {
             "loss": float(np.mean(losses)) if losses else float("nan"),
-            "accuracy": float(np.mean(accuracies)) if accuracies else float("nan"),
+            "accuracy": agreed / decided_pairs if decided_pairs else float("nan"),
             "num_trajectories": float(n),
         }
 
     # Prediction
 
     def predict_rewards(
-        self, states: np.ndarray, actions: np.ndarray | None = None, *, batch_size: int = 16384
+        self, states: np.ndarray, actions: np.ndarray | None = None, *, batch_size: int = 4096
     ) -> np.ndarray:
         """r_theta per transition, (N,) float32 in [-1, 1], from states (N, obs_dim) and, for a
         state_action model, actions (N, act_dim). For relabelling a whole replay buffer."""

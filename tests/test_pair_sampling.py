@@ -84,11 +84,12 @@ def test_entropy_keeps_the_pairs_the_model_is_least_sure_of() -> None:
         calls.append(indices)
         return returns[indices]
 
-    pairs = sample_pairs(np.ones(5), 4, np.random.default_rng(6), "entropy", predict_returns=predict)
+    rng = np.random.default_rng(6)
+    pairs = sample_pairs(np.ones(5), 4, rng, "entropy", predict_returns=predict)
     assert calls, "the reward model was never asked"
     assert {frozenset(p) for p in pairs.tolist()} == {frozenset((0, 1))}
     uniform = sample_pairs(np.ones(5), 400, np.random.default_rng(6), "uniform")
-    chosen = sample_pairs(np.ones(5), 40, np.random.default_rng(6), "entropy", predict_returns=predict)
+    chosen = sample_pairs(np.ones(5), 40, rng, "entropy", predict_returns=predict)
     h = lambda p: bradley_terry_entropy(returns[p[:, 0]], returns[p[:, 1]]).mean()  # noqa: E731
     assert h(chosen) > h(uniform)
 

@@ -66,4 +66,4 @@ def test_misuse_is_refused() -> None:
     with pytest.raises(ValueError, match="k"):
         select_queries(np.arange(3.0), -1, np.random.default_rng(0))
     with pytest.raises(ValueError, match="unknown query selection"):
-        select_queries(np.arange(9.0), 2, np.random.default_rng(0), "greedy")  # type: ignore[arg-type]
+        select_queries(np.arange(9.0), 2, np.random.default_rng(0), "best")  # type: ignore[arg-type]

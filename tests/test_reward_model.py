@@ -36,7 +36,8 @@ def one_thread() -> Iterator[None]:
 
 def _scored(states: list[np.ndarray], scores: np.ndarray) -> ScoredSet:
     actions = [np.zeros((len(s), ACT_DIM), dtype=np.float32) for s in states]
-    return ScoredSet(np.arange(len(states)), states, actions, np.asarray(scores, float), ["t"] * len(states))
+    n = len(states)
+    return ScoredSet(np.arange(n), states, actions, np.asarray(scores, float), ["t"] * n)
 
 
 class Problem(NamedTuple):
@@ -75,7 +76,8 @@ def test_the_net_is_the_papers() -> None:
     model = RewardModel(26, 4)
     layers = list(model.net.body)
     linears = [m for m in layers if isinstance(m, nn.Linear)]
-    assert [(m.in_features, m.out_features) for m in linears] == [(26, 256), (256, 256), (256, 256), (256, 1)]
+    shapes = [(m.in_features, m.out_features) for m in linears]
+    assert shapes == [(26, 256), (256, 256), (256, 256), (256, 1)]
     assert sum(isinstance(m, nn.LeakyReLU) for m in layers) == 3 and isinstance(layers[-1], nn.Tanh)
     with_actions = RewardModel(26, 4, RewardModelConfig(input="state_action"))
     assert with_actions.net.body[0].in_features == 30
@@ -88,7 +90,8 @@ def test_predicted_rewards_are_bounded_per_transition() -> None:
     rewards = model.predict_rewards(states, batch_size=300)  # chunks of 300, a short last one
     assert rewards.shape == (1000,) and rewards.dtype == np.float32
     assert np.all(np.abs(rewards) <= 1.0)
-    np.testing.assert_allclose(rewards[:10], model.predict_rewards(states[:10]), rtol=1e-5, atol=1e-6)
+    first = model.predict_rewards(states[:10])  # other chunk sizes: other BLAS kernels
+    np.testing.assert_allclose(rewards[:10], first, rtol=1e-5, atol=1e-6)
     state_action = RewardModel(OBS_DIM, ACT_DIM, replace(SMALL, input="state_action"))
     with pytest.raises(ValueError, match="actions"):
         state_action.predict_rewards(states)
@@ -129,7 +132,9 @@ def test_the_same_seed_gives_the_same_model(problem: Problem) -> None:
 
 
 def test_save_and_load_round_trip(tmp_path: Path, problem: Problem) -> None:
-    config = replace(SMALL, input="state_action", label_mode="soft", pair_sampling="entropy", seed=3)
+    config = replace(
+        SMALL, input="state_action", label_mode="soft", pair_sampling="entropy", seed=3
+    )
     model = RewardModel(OBS_DIM, ACT_DIM, config)
     scored = _scored(problem.train[:20], problem.scores[:20])
     model.update(scored, 2, np.random.default_rng(0))
@@ -137,11 +142,13 @@ def test_save_and_load_round_trip(tmp_path: Path, problem: Problem) -> None:
     loaded = RewardModel.load(tmp_path / "reward_model.pt")
     assert loaded.config == config and (loaded.obs_dim, loaded.act_dim) == (OBS_DIM, ACT_DIM)
     states, actions = problem.test[0], np.ones((len(problem.test[0]), ACT_DIM))
-    np.testing.assert_array_equal(loaded.predict_rewards(states, actions), model.predict_rewards(states, actions))
+    predicted = model.predict_rewards(states, actions)
+    np.testing.assert_array_equal(loaded.predict_rewards(states, actions), predicted)
     # The optimiser state comes back too: one more identical update stays identical.
     model.update(scored, 1, np.random.default_rng(5))
     loaded.update(scored, 1, np.random.default_rng(5))
-    np.testing.assert_array_equal(loaded.predict_rewards(states, actions), model.predict_rewards(states, actions))
+    predicted = model.predict_rewards(states, actions)
+    np.testing.assert_array_equal(loaded.predict_rewards(states, actions), predicted)
 
 
 def test_bad_checkpoints_and_configs_are_refused(tmp_path: Path) -> None:
@@ -158,7 +165,8 @@ def test_bad_checkpoints_and_configs_are_refused(tmp_path: Path) -> None:
     with pytest.raises(UserError, match="input"):
         RewardModelConfig(input="pixels")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="at least 2"):
-        RewardModel(OBS_DIM, ACT_DIM, SMALL).update(_scored([np.zeros((5, OBS_DIM))], [3.0]), 1, np.random.default_rng(0))
+        one = _scored([np.zeros((5, OBS_DIM))], [3.0])
+        RewardModel(OBS_DIM, ACT_DIM, SMALL).update(one, 1, np.random.default_rng(0))
 
 
 def test_learned_returns_rank_held_out_trajectories(problem: Problem) -> None:
@@ -167,10 +175,11 @@ def test_learned_returns_rank_held_out_trajectories(problem: Problem) -> None:
 
 
 @pytest.mark.slow
-def test_adaptive_labels_lose_less_fidelity_to_noisy_scores_than_hard_ones(problem: Problem) -> None:
+def test_adaptive_labels_lose_less_to_noisy_scores_than_hard_ones(problem: Problem) -> None:
     # Noise as in the paper's robustness study: s' ~ N(s, 0.8), in steps of 0.5, clipped.
     rng = np.random.default_rng(2)
-    noisy = np.clip(np.round((problem.scores + rng.normal(scale=np.sqrt(0.8), size=100)) * 2) / 2, 0, 10)
+    noisy = problem.scores + rng.normal(scale=np.sqrt(0.8), size=100)
+    noisy = np.clip(np.round(noisy * 2) / 2, 0, 10)
     tau = {
         (mode, kind): _fidelity(problem, scores, mode, steps=200)
         for mode in ("hard", "adaptive")

@@ -17,7 +17,8 @@ from custom_behaviors.scoring_buffer import ScoringBuffer
 
 
 def _trajectory(rng: np.random.Generator, steps: int) -> tuple[np.ndarray, np.ndarray]:
-    return rng.normal(size=(steps, 26)).astype(np.float32), rng.uniform(-1, 1, (steps, 4)).astype(np.float32)
+    states = rng.normal(size=(steps, 26)).astype(np.float32)
+    return states, rng.uniform(-1, 1, (steps, 4)).astype(np.float32)
 
 
 def test_reopening_gives_back_exactly_what_was_written(tmp_path: Path) -> None:
@@ -79,7 +80,8 @@ def test_a_revision_replaces_the_score_in_training_and_keeps_history(tmp_path: P
 
 
 @pytest.mark.parametrize(
-    "bad", [float("nan"), float("inf"), float("-inf"), -1, -0.01, 10.5, "7", True, np.bool_(False), [5]]
+    "bad",
+    [float("nan"), float("inf"), float("-inf"), -1, -0.01, 10.5, "7", True, np.bool_(False), [5]],
 )
 def test_bad_scores_are_refused_and_nothing_is_stored(tmp_path: Path, bad: object) -> None:
     with ScoringBuffer(tmp_path / "s.sqlite") as buffer:
