@@ -13,8 +13,6 @@ a skip, time, sequence number); a trajectory's current score is its latest event
 from __future__ import annotations
 
 import json
-import math
-import numbers
 import sqlite3
 import time
 from contextlib import contextmanager
@@ -25,10 +23,10 @@ from typing import Any, Iterator, Mapping, NamedTuple
 import numpy as np
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.teacher import validate_score
 
 FORMAT_NAME = "custom-behaviors scoring buffer"
 FORMAT_VERSION = 1
-SCORE_MIN, SCORE_MAX = 0.0, 10.0  # the teacher contract's score range
 
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -89,24 +87,6 @@ class ScoredSet(NamedTuple):
 
     def __len__(self) -> int:
         return int(self.ids.shape[0])
-
-
-def validate_score(score: object, teacher: str) -> float | None:
-    """The score as a float in [0, 10], or None for a skip; UserError for anything else."""
-    if score is None:
-        return None
-    if isinstance(score, (bool, np.bool_)) or not isinstance(score, numbers.Real):
-        raise UserError(
-            f"teacher {teacher!r} gave the score {score!r} ({type(score).__name__}); a score "
-            f"must be a number from {SCORE_MIN:g} to {SCORE_MAX:g}, or None to skip"
-        )
-    value = float(score)
-    if not (math.isfinite(value) and SCORE_MIN <= value <= SCORE_MAX):
-        raise UserError(
-            f"teacher {teacher!r} gave the score {score!r}; a score must be a finite number "
-            f"from {SCORE_MIN:g} to {SCORE_MAX:g}, or None to skip"
-        )
-    return value
 
 
 def _as_steps(array: np.ndarray, name: str) -> np.ndarray:
@@ -286,7 +266,7 @@ class ScoringBuffer:
     ) -> None:
         if not isinstance(teacher, str) or not teacher:
             raise UserError(f"a score needs the name of the teacher who gave it, got {teacher!r}")
-        value = validate_score(score, teacher)
+        value = validate_score(teacher, score)
         with self._transaction():
             if self._conn.execute(
                 "SELECT 1 FROM trajectories WHERE id = ?", (int(traj_id),)

@@ -89,7 +89,7 @@ def test_bad_scores_are_refused_and_nothing_is_stored(tmp_path: Path, bad: objec
         with pytest.raises(UserError) as error:
             buffer.record_score(traj_id, bad, "side_press")  # type: ignore[arg-type]
         message = str(error.value)
-        assert "side_press" in message and repr(bad) in message and "0 to 10" in message
+        assert "side_press" in message and repr(bad) in message and "[0, 10]" in message
         buffer.record_score(traj_id, 5.0, "side_press")
         with pytest.raises(UserError):
             buffer.revise_score(traj_id, bad, "side_press")  # type: ignore[arg-type]
