@@ -56,7 +56,7 @@ class NoisyTeacher(Teacher):
         """One noisy draw of a true score in [0, 10]: N(score, variance), to 0.5, clipped."""
         noisy = self._rng.normal(score, math.sqrt(self.variance))
         rounded = SCORE_STEP * np.round(noisy / SCORE_STEP)
-        return float(np.clip(rounded, SCORE_MIN, SCORE_MAX))
+        return float(np.clip(rounded, SCORE_MIN, SCORE_MAX)) + 0.0  # + 0.0: no -0.0 scores
 
     def satisfied(self, episode: EpisodeRecord) -> bool:
         """The wrapped teacher's style success test, noise-free."""

@@ -40,7 +40,8 @@ def test_the_same_seed_gives_the_same_noise_and_another_seed_other_noise() -> No
     episodes = [side_press_episode(rng) for _ in range(3)] + [
         tip_press_episode(rng) for _ in range(3)
     ]
-    first = [NoisyTeacher(SidePress(), 0.8, seed=7).score(e) for e in episodes]
+    noisy = NoisyTeacher(SidePress(), 0.8, seed=7)
+    first = [noisy.score(e) for e in episodes]
     again = NoisyTeacher(SidePress(), 0.8, seed=7)
     assert [again.score(e) for e in episodes] == first
     other = NoisyTeacher(SidePress(), 0.8, seed=8)
