@@ -27,10 +27,12 @@ def main() -> None:
     parser.add_argument("--reward", default="learned", choices=("learned", "true", "sparse"))
     parser.add_argument("--total-steps", type=int, default=100_000)
     parser.add_argument("--max-scores", type=int, default=300)
+    parser.add_argument("--threads", type=int, default=2, help="torch threads (1 when runs go side by side)")
     parser.add_argument("--run-dir", type=Path, help="keep the run here (default: a temporary folder)")
     args = parser.parse_args()
     config = TrainConfig(teacher=args.teacher, seed=args.seed, reward=args.reward,
-                         total_steps=args.total_steps, max_scores=args.max_scores, record_every=0)
+                         total_steps=args.total_steps, max_scores=args.max_scores, record_every=0,
+                         threads=args.threads)
     run_dir = args.run_dir or Path(tempfile.mkdtemp(prefix=f"learn-{args.teacher}-"))
     run = RunDirectory.create(run_dir, config)
     Trainer(config, run, show_progress=False).train()

@@ -53,7 +53,7 @@ class TrainConfig:
     record_every: int = _setting(1, "record every Nth evaluation to rerun (0: never)")
     record_episodes: int = _setting(2, "evaluation episodes recorded each time")
     checkpoint_every: int = _setting(5_000, "env steps between checkpoints (resume points)")
-    threads: int = _setting(1, "torch threads (two 1-thread runs beat one 2-thread run)")
+    threads: int = _setting(2, "torch threads: 2 is ~1.2x faster for one run here; give 1 to runs side by side")
 
     def __post_init__(self) -> None:
         for entry in fields(self):
