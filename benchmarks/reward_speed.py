@@ -62,10 +62,10 @@ def relabel_rate(num_transitions: int, batch_size: int) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    parser.add_argument("--trajectories", type=int, nargs="+", default=[100, 1000])
+    parser.add_argument("--trajectories", type=int, nargs="*", default=[100, 1000])
     parser.add_argument("--update-steps", type=int, default=20)
     parser.add_argument("--transitions", type=int, default=1_000_000)
-    parser.add_argument("--relabel-batches", type=int, nargs="+", default=[1024, 4096, 16384])
+    parser.add_argument("--relabel-batches", type=int, nargs="+", default=[1024, 2048, 8192])
     args = parser.parse_args()
     print(f"torch {torch.__version__}, {torch.backends.cpu.get_cpu_capability()}, "
           f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at start")

@@ -248,7 +248,7 @@ class RewardModel:
     # Prediction
 
     def predict_rewards(
-        self, states: np.ndarray, actions: np.ndarray | None = None, *, batch_size: int = 4096
+        self, states: np.ndarray, actions: np.ndarray | None = None, *, batch_size: int = 2048
     ) -> np.ndarray:
         """r_theta per transition, (N,) float32 in [-1, 1], from states (N, obs_dim) and, for a
         state_action model, actions (N, act_dim). For relabelling a whole replay buffer."""
