@@ -68,7 +68,7 @@ def plot_trace(trace: EpisodeTrace, out: Path) -> Path:
     )
     reward_axis.plot(
         steps, fit.apply(trace.learned_reward), color="tab:blue",
-        label=f"{FIT_SERIES_NAME}: {fit.scale:.3g} r + {fit.offset:.3g}",
+        label=f"{FIT_SERIES_NAME}: {fit.scale:.3g} r {'-' if fit.offset < 0 else '+'} {abs(fit.offset):.3g}",
     )
     shown = np.concatenate([trace.intent, fit.apply(trace.learned_reward)])
     # At least the intent's [0, 1], and never clipping the fit.
