@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import MISSING, asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.labels import LABEL_MODES
+from custom_behaviors.pair_sampling import PAIR_SAMPLINGS
+from custom_behaviors.query_selection import QUERY_SELECTIONS
 
 ALGORITHMS = ("sac", "td3", "tqc")
 REWARDS = ("learned", "true", "sparse")
-LABEL_MODES = ("adaptive", "soft", "hard")
-PAIR_SAMPLINGS = ("priority", "uniform", "entropy")
-QUERY_SELECTIONS = ("kmeans", "random")
 
 
 def _setting(default: Any, help: str, choices: tuple[str, ...] | None = None) -> Any:
@@ -88,6 +88,3 @@ class TrainConfig:
             raise UserError(f"unknown settings {sorted(unknown)} in the run's config")
         return cls(**values)
 
-
-def defaults() -> dict[str, Any]:
-    return {entry.name: entry.default for entry in fields(TrainConfig) if entry.default is not MISSING}
