@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio
 
-from robots.panda_kinematics import PandaKinematics
+from custom_behaviors.robots.panda_kinematics import PandaKinematics
 
 
 class CartesianController:

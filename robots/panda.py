@@ -20,9 +20,9 @@ from gymnasium import spaces
 
 from custom_behaviors.contracts import ContactReport, Robot, ToolState
 from custom_behaviors.sim import Simulation
-from robots.cartesian_controller import CartesianController
-from robots.panda_kinematics import PandaKinematics
-from robots.panda_urdf import panda_urdf_path
+from custom_behaviors.robots.cartesian_controller import CartesianController
+from custom_behaviors.robots.panda_kinematics import PandaKinematics
+from custom_behaviors.robots.panda_urdf import panda_urdf_path
 
 TCP_FRAME = "panda_hand_tcp"
 FINGER_LINKS = ("panda_leftfinger", "panda_rightfinger")

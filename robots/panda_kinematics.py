@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio
 
-from robots.panda_urdf import panda_urdf_text
+from custom_behaviors.robots.panda_urdf import panda_urdf_text
 
 
 class FramePose(NamedTuple):

@@ -1,1 +1,1 @@
-"""Tasks for custom-behaviors, registered under the entry point group custom_behaviors.tasks."""
+"""Tasks for custom-behaviors (installed as custom_behaviors.tasks), registered under the entry point group custom_behaviors.tasks."""

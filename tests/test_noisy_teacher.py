@@ -10,7 +10,7 @@ from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
 from custom_behaviors.noisy_teacher import NoisyTeacher, kendall_tau_b
 from custom_behaviors.teacher import Teacher
-from teachers.side_press import SidePress
+from custom_behaviors.teachers.side_press import SidePress
 from tests.episode_factory import random_wander_episode, side_press_episode, tip_press_episode
 
 

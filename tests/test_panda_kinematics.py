@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from custom_behaviors.env import PushButtonEnv
-from robots.panda import tilted_gripper
-from robots.panda_kinematics import PandaKinematics
+from custom_behaviors.robots.panda import tilted_gripper
+from custom_behaviors.robots.panda_kinematics import PandaKinematics
 
 LINKS = ("panda_link3", "panda_link5", "panda_link7", "panda_hand", "panda_hand_tcp", "panda_leftfinger")
 

@@ -17,7 +17,7 @@ from custom_behaviors.teacher import (
     load_teacher_class,
     validate_score,
 )
-from teachers.tip_vertical import TipVertical
+from custom_behaviors.teachers.tip_vertical import TipVertical
 from tests.episode_factory import random_wander_episode, tip_press_episode
 
 

@@ -6,7 +6,7 @@ import json
 import time
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import torch
@@ -100,6 +100,8 @@ class Trainer:
         self.last_eval: dict[str, Any] = {}
         self.evaluations = 0
         self.bar: tqdm | None = None
+        # Called with each evaluation's metrics as it is logged (a sweep reports them to Tune).
+        self.evaluation_listeners: list[Callable[[dict[str, Any]], None]] = []
 
     def _step_reward(self) -> StepReward:
         if self.config.reward == "learned":
@@ -175,6 +177,8 @@ class Trainer:
         self.last_eval = {"env_steps": steps, "scores_used": self.loop.scores_used,
                           "wall_seconds": round(self.wall_seconds, 1), **asdict(metrics)}
         self.run.log("eval", **self.last_eval)
+        for listener in self.evaluation_listeners:
+            listener(self.last_eval)
         if self.config.record_every and self.evaluations % self.config.record_every == 0:
             self.record(steps, episodes[: self.config.record_episodes])
         self.evaluations += 1
