@@ -2,7 +2,7 @@
 
     python benchmarks/label_noise.py [--seeds 5] [--width 64] [--steps 200,1000,2000] [--noise 0.8]
 
-The problem is `custom_behaviors.synthetic_scores`' (100 scored trajectories, 200 held out).
+The problem is `custom_behaviors.reward_learning.synthetic_scores`' (100 scored trajectories, 200 held out).
 For each seed (it seeds the net's weights and the score noise), each label mode trains a fresh
 reward model on the clean scores and on noisy ones (N(s, noise), half points, clipped to
 0-10), with the paper's priority pair sampling, and prints the reward fidelity (Kendall tau of
@@ -18,8 +18,8 @@ import time
 import numpy as np
 import torch
 
-from custom_behaviors.reward_model import RewardModel, RewardModelConfig
-from custom_behaviors.synthetic_scores import ACTION_DIM, STATE_DIM, make_problem
+from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
+from custom_behaviors.reward_learning.synthetic_scores import ACTION_DIM, STATE_DIM, make_problem
 from custom_behaviors.training.summary import format_table
 
 MODES = ("hard", "soft", "adaptive")

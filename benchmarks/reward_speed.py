@@ -18,8 +18,8 @@ from typing import Callable
 import numpy as np
 import torch
 
-from custom_behaviors.reward_model import RewardModel, RewardModelConfig
-from custom_behaviors.scoring_buffer import ScoredSet
+from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
+from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
 
 OBS_DIM, ACT_DIM, STEPS = 26, 4, 100
 

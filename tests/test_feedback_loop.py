@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from custom_behaviors.noisy_teacher import NoisyTeacher
-from custom_behaviors.reward_model import RewardModel
-from custom_behaviors.scoring_buffer import ScoringBuffer
+from custom_behaviors.reward_learning.reward_model import RewardModel
+from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.teacher import Teacher, load_teacher
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.feedback_loop import FeedbackLoop

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from custom_behaviors.labels import LabelConstants, label_pairs, preference_labels
+from custom_behaviors.reward_learning.labels import LabelConstants, label_pairs, preference_labels
 
 
 def test_adaptive_label_by_hand() -> None:

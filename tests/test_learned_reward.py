@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.reward_model import RewardModel, RewardModelConfig
+from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
 from custom_behaviors.training.rewards import LearnedReward
 
 OBS_DIM, ACT_DIM = 6, 2

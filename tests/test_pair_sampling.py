@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from custom_behaviors.pair_sampling import (
+from custom_behaviors.reward_learning.pair_sampling import (
     bradley_terry_entropy,
     priority_probabilities,
     sample_pairs,

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from custom_behaviors.query_selection import select_queries
+from custom_behaviors.reward_learning.query_selection import select_queries
 
 
 def _clustered_returns(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:

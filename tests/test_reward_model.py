@@ -1,6 +1,6 @@
 """The reward net r_theta: shape of the net, masking, determinism, saving, and learning.
 
-The learning tests use the synthetic problem of `custom_behaviors.synthetic_scores`, with a
+The learning tests use the synthetic problem of `custom_behaviors.reward_learning.synthetic_scores`, with a
 known per-step reward: states in R^8 move along noisy straight paths of 50-100 steps; the true
 reward is tanh(w . s); a trajectory's score is its true return mapped linearly to 0-10. They
 train a 3 x 64 net (the default
@@ -17,9 +17,9 @@ import torch
 from torch import nn
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.reward_model import RewardModel, RewardModelConfig, masked_returns
-from custom_behaviors.scoring_buffer import ScoredSet
-from custom_behaviors.synthetic_scores import ACTION_DIM, STATE_DIM, SyntheticProblem, make_problem, train_and_judge
+from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig, masked_returns
+from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
+from custom_behaviors.reward_learning.synthetic_scores import ACTION_DIM, STATE_DIM, SyntheticProblem, make_problem, train_and_judge
 
 OBS_DIM, ACT_DIM = STATE_DIM, ACTION_DIM
 SMALL = RewardModelConfig(hidden_sizes=(64, 64, 64))

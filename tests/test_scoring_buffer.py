@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.scoring_buffer import ScoringBuffer
+from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 
 
 def _trajectory(rng: np.random.Generator, steps: int) -> tuple[np.ndarray, np.ndarray]:
@@ -153,7 +153,7 @@ _CHILD = textwrap.dedent(
     """
     import sys
     import numpy as np
-    from custom_behaviors.scoring_buffer import ScoringBuffer
+    from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 
     buffer = ScoringBuffer(sys.argv[1])
     rng = np.random.default_rng(0)

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from custom_behaviors.cli import main
-from custom_behaviors.scoring_buffer import ScoringBuffer
+from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.training.agents import relabel_replay_buffer
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.run_directory import RunDirectory

@@ -6,9 +6,9 @@ from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.labels import LABEL_MODES
-from custom_behaviors.pair_sampling import PAIR_SAMPLINGS
-from custom_behaviors.query_selection import QUERY_SELECTIONS
+from custom_behaviors.reward_learning.labels import LABEL_MODES
+from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS
+from custom_behaviors.reward_learning.query_selection import QUERY_SELECTIONS
 from custom_behaviors.training.rewards import REWARD_SCALINGS
 
 ALGORITHMS = ("sac", "td3", "tqc")

@@ -12,9 +12,9 @@ import numpy as np
 from scipy.stats import kendalltau
 
 from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.query_selection import select_queries
-from custom_behaviors.reward_model import RewardModel
-from custom_behaviors.scoring_buffer import ScoringBuffer
+from custom_behaviors.reward_learning.query_selection import select_queries
+from custom_behaviors.reward_learning.reward_model import RewardModel
+from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.teacher import Teacher, validate_score
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.rewards import LearnedReward, intent_source

@@ -13,7 +13,7 @@ import numpy as np
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
 from custom_behaviors.noisy_teacher import without_noise
-from custom_behaviors.reward_model import RewardModel
+from custom_behaviors.reward_learning.reward_model import RewardModel
 from custom_behaviors.teacher import ScriptedTeacher, Teacher
 
 

@@ -17,8 +17,8 @@ from tqdm import tqdm
 from custom_behaviors.env import PushButtonEnv
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.noisy_teacher import NoisyTeacher, without_noise
-from custom_behaviors.reward_model import RewardModel, RewardModelConfig
-from custom_behaviors.scoring_buffer import ScoringBuffer
+from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
+from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.teacher import Teacher, load_teacher
 from custom_behaviors.training import run_directory as layout
 from custom_behaviors.training.agents import load_agent, make_agent, relabel_replay_buffer

@@ -4,7 +4,7 @@ From the paper "Boosting Feedback Efficiency of Interactive RL by Adaptive Learn
 Scores" (Liu et al., 2023): an MLP gives a per-step reward in [-1, 1]; a trajectory's return
 R is the sum over its steps. For a pair (i, j) of scored trajectories the Bradley-Terry model
 P(i < j) = exp(R_j) / (exp(R_i) + exp(R_j)) is trained by cross-entropy against the label
-from their scores (`custom_behaviors.labels`), on pairs drawn by `custom_behaviors.pair_sampling`.
+from their scores (`custom_behaviors.reward_learning.labels`), on pairs drawn by `custom_behaviors.reward_learning.pair_sampling`.
 
 Trajectories of different lengths are padded and masked; padding never changes a return.
 """
@@ -21,9 +21,9 @@ import torch.nn.functional as F
 from torch import nn
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.labels import LABEL_MODES, LabelConstants, LabelMode, label_pairs
-from custom_behaviors.pair_sampling import PAIR_SAMPLINGS, PairSampling, sample_pairs
-from custom_behaviors.scoring_buffer import ScoredSet
+from custom_behaviors.reward_learning.labels import LABEL_MODES, LabelConstants, LabelMode, label_pairs
+from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS, PairSampling, sample_pairs
+from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
 
 RewardInput = Literal["state", "state_action"]
 REWARD_INPUTS: tuple[str, ...] = get_args(RewardInput)

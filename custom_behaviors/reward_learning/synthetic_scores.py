@@ -15,8 +15,8 @@ import numpy as np
 from scipy.stats import kendalltau
 
 from custom_behaviors.noisy_teacher import SCORE_STEP
-from custom_behaviors.reward_model import RewardModel, RewardModelConfig
-from custom_behaviors.scoring_buffer import ScoredSet
+from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
+from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
 from custom_behaviors.teacher import SCORE_MAX, SCORE_MIN
 
 STATE_DIM = 8
