@@ -1,0 +1,92 @@
+"""`custom-behaviors sweep` and `sweep-report`: the CLI side of sweeps.
+
+Only argparse here at import: Ray and matplotlib are imported inside the handlers, so
+`custom-behaviors --help` and every other command work without the sweep extra.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from custom_behaviors.errors import UserError
+
+CROSS_EPISODES = 20  # episodes of each finished trial's final model per other teacher
+
+
+def add_sweep_commands(subparsers: Any) -> None:
+    """Add `sweep` and `sweep-report` to the CLI's subparsers."""
+    sweep = subparsers.add_parser(
+        "sweep", help="train a grid of settings x seeds on Ray Tune, then report",
+        description="Each trial is an ordinary run directory under OUT/trials/. Started again "
+                    "with the same --out, a sweep keeps finished trials and resumes the others.")
+    sweep.add_argument("spec", type=Path, metavar="SPEC.toml",
+                       help="[base], [grid] and [seeds] of the sweep")
+    sweep.add_argument("--address",
+                       help="join this Ray cluster (HEAD:6379) instead of starting Ray here")
+    sweep.add_argument("--max-concurrent", type=int, metavar="N",
+                       help="trials at a time (default: one per core here; with --address, "
+                            "as many as the cluster fits)")
+    sweep.add_argument("--out", type=Path, metavar="DIR",
+                       help="the sweep's folder (default: sweeps/SPEC-NAME)")
+    _add_cross_episodes(sweep)
+    sweep.set_defaults(handler=_sweep)
+
+    report = subparsers.add_parser(
+        "sweep-report", help="the table and learning curves of a sweep, finished or not")
+    report.add_argument("dir", type=Path, metavar="DIR", help="a sweep's --out folder")
+    _add_cross_episodes(report)
+    report.set_defaults(handler=_sweep_report)
+
+
+def _add_cross_episodes(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--cross-episodes", type=int, default=CROSS_EPISODES, metavar="N",
+                        help="episodes to judge each finished trial's final model by the other "
+                             "installed teachers, cached in the trial (0: only its own teacher; "
+                             f"default: {CROSS_EPISODES})")
+
+
+def _check_counts(args: argparse.Namespace) -> None:
+    if args.cross_episodes < 0:
+        raise UserError(f"--cross-episodes {args.cross_episodes}: expected 0 or more")
+    if getattr(args, "max_concurrent", None) is not None and args.max_concurrent < 1:
+        raise UserError(f"--max-concurrent {args.max_concurrent}: expected a positive number")
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from custom_behaviors.sweep.out_folder import check_out, write_sweep
+    from custom_behaviors.sweep.runner import check_address, require_ray, run_sweep
+    from custom_behaviors.sweep.spec import load_spec
+
+    _check_counts(args)
+    spec = load_spec(args.spec)  # everything is checked before Ray starts or OUT is made
+    out = args.out if args.out is not None else Path("sweeps") / args.spec.stem
+    check_out(out, spec, args.spec)
+    require_ray()
+    check_address(args.address)
+    write_sweep(out, spec, args.spec)
+    failed = run_sweep(spec.trials(), out, args.address, args.max_concurrent, args.cross_episodes)
+    _print_report(out, args.cross_episodes)
+    return 1 if failed else 0
+
+
+def _sweep_report(args: argparse.Namespace) -> int:
+    from custom_behaviors.sweep.out_folder import read_sweep
+
+    _check_counts(args)
+    read_sweep(args.dir)  # a clear error for a folder that is not a sweep, before matplotlib
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise UserError("sweep-report needs matplotlib: pip install -e \".[sweep]\"") from None
+    _print_report(args.dir, args.cross_episodes)
+    return 0
+
+
+def _print_report(out: Path, cross_episodes: int) -> None:
+    from custom_behaviors.sweep.report import write_report
+
+    text, report, curves = write_report(out, cross_episodes)
+    print(text)
+    print(f"\nreport: {report}\ncurves: {curves}")

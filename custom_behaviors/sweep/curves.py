@@ -1,0 +1,62 @@
+"""Learning curves of a sweep: style success against env steps and against scores used.
+
+One line per setting: the median over its seeds, with the min-max band. Seeds are evaluated at
+the same env steps but not at the same scores used, so each seed's curve is read as a step
+function (its latest evaluation at or before x) on the union of the seeds' x values; past a
+seed's last evaluation it is left out rather than guessed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+AXES = (("env_steps", "env steps"), ("scores_used", "scores used"))
+
+
+def seed_band(runs: Sequence[Sequence[dict[str, Any]]], x_key: str) -> tuple[np.ndarray, ...]:
+    """x, median, min and max of style success over seeds (NaN where no seed has a value)."""
+    xs = np.unique(np.concatenate([[row[x_key] for row in rows] for rows in runs]))
+    values = np.full((len(runs), len(xs)), np.nan)
+    for index, rows in enumerate(runs):
+        order = np.argsort([row[x_key] for row in rows], kind="stable")  # ties: the later row
+        x = np.array([rows[i][x_key] for i in order], dtype=float)
+        y = np.array([rows[i]["style_success"] for i in order], dtype=float)
+        latest = np.searchsorted(x, xs, side="right") - 1
+        inside = (latest >= 0) & (xs <= x[-1])
+        values[index, inside] = y[latest[inside]]
+    with np.errstate(all="ignore"):
+        counted = ~np.all(np.isnan(values), axis=0)
+        values = values[:, counted]
+        return (xs[counted], np.nanmedian(values, axis=0), np.nanmin(values, axis=0),
+                np.nanmax(values, axis=0))
+
+
+def plot_curves(settings: dict[str, Sequence[Sequence[dict[str, Any]]]], path: Path) -> None:
+    """Write the two panels to `path` (PNG); settings without evaluations yet are left out."""
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only: no display on a cluster node or in CI
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
+    for (x_key, label), axis in zip(AXES, axes, strict=True):
+        for index, (name, runs) in enumerate(settings.items()):
+            if not runs:
+                continue
+            x, median, low, high = seed_band(runs, x_key)
+            color = f"C{index % 10}"
+            axis.plot(x, 100 * median, color=color, label=f"{name} ({len(runs)} seeds)")
+            axis.fill_between(x, 100 * low, 100 * high, color=color, alpha=0.2, linewidth=0)
+        axis.set_xlabel(label)
+        axis.grid(alpha=0.3)
+    axes[0].set_ylabel("style success, % (median, min-max over seeds)")
+    axes[0].set_ylim(-3, 103)
+    if any(settings.values()):
+        axes[1].legend(fontsize="small", loc="best")
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)

@@ -1,0 +1,111 @@
+"""The sweep report: a table per setting and learning curves, from the trials' metrics.jsonl.
+
+It reads only what the trials wrote (kind "eval" rows, summaries, the cross-teacher cache), so
+it works on a sweep that is still running or was stopped half way.
+"""
+
+from __future__ import annotations
+
+import textwrap
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from custom_behaviors.sweep.cross_check import cross_style_success, installed_teachers
+from custom_behaviors.sweep.out_folder import read_trials
+from custom_behaviors.sweep.trial import is_finished, trial_path
+from custom_behaviors.training.run_directory import RunDirectory
+from custom_behaviors.training.summary import format_table
+
+STYLE_TARGET = 0.9  # "reached the style": at least 90% style success in an evaluation
+REPORT_FILE, CURVES_FILE = "report.txt", "curves.png"
+
+
+@dataclass
+class SettingResult:
+    """The seeds of one grid point, as far as they got."""
+
+    name: str
+    seeds: int = 0
+    finished: int = 0
+    evaluations: list[list[dict[str, Any]]] = field(default_factory=list)  # per seed with any
+    first_success: list[dict[str, Any]] = field(default_factory=list)  # per seed that reached it
+    final: dict[str, list[float]] = field(default_factory=dict)  # teacher -> per finished seed
+
+
+def collect(out: Path, cross_episodes: int) -> list[SettingResult]:
+    """Every setting of the sweep in spec order, read from its trials' run directories."""
+    results: dict[str, SettingResult] = {}
+    for trial in read_trials(out):
+        result = results.setdefault(trial.setting, SettingResult(trial.setting))
+        result.seeds += 1
+        path = trial_path(out, trial.name)
+        evaluations = evaluation_history(path)
+        if evaluations:
+            result.evaluations.append(evaluations)
+        reached = [row for row in evaluations if row["style_success"] >= STYLE_TARGET]
+        if reached:
+            result.first_success.append(reached[0])
+        if is_finished(path):
+            result.finished += 1
+            figures = cross_style_success(path, cross_episodes) if cross_episodes > 0 else {}
+            if not figures and evaluations:  # cross-evaluation off: the run's own teacher only
+                figures = {evaluations[-1]["teacher"]: evaluations[-1]["style_success"]}
+            for teacher, value in figures.items():
+                result.final.setdefault(teacher, []).append(value)
+    return list(results.values())
+
+
+def evaluation_history(path: Path) -> list[dict[str, Any]]:
+    """The run's evaluations by env steps; where a resume redid steps, the later row counts."""
+    latest = {row["env_steps"]: row for row in RunDirectory(path).metrics("eval")}
+    return [latest[steps] for steps in sorted(latest)]
+
+
+def spread(values: Sequence[float], unit: str = "", percent: bool = False) -> str:
+    """`median (min-max)`, or `-` when no seed has the figure."""
+    if not values:
+        return "-"
+    scale, unit = (100.0, "%") if percent else (1.0, unit)
+    low, mid, high = (scale * float(f(values)) for f in (np.min, np.median, np.max))
+    if low == high:
+        return f"{mid:.0f}{unit}"
+    return f"{mid:.0f}{unit} ({low:.0f}-{high:.0f}{unit})"
+
+
+def table(results: Sequence[SettingResult]) -> str:
+    teachers = installed_teachers()
+    teachers += sorted({t for r in results for t in r.final} - set(teachers))
+    header = ("setting", "finished", f"reached {STYLE_TARGET:.0%}", "env steps", "scores used",
+              "wall s", *[f"final {t}" for t in teachers])
+    rows = []
+    for r in results:
+        firsts = r.first_success
+        rows.append((
+            r.name, f"{r.finished} of {r.seeds}", f"{len(firsts)} of {r.seeds}",
+            spread([row["env_steps"] for row in firsts]),
+            spread([row["scores_used"] for row in firsts]),
+            spread([row["wall_seconds"] for row in firsts]),
+            *[spread(r.final.get(t, []), percent=True) for t in teachers],
+        ))
+    return format_table(header, rows)
+
+
+def write_report(out: Path, cross_episodes: int) -> tuple[str, Path, Path]:
+    """Write OUT/report.txt and OUT/curves.png; returns the table and the two paths."""
+    from custom_behaviors.sweep.curves import plot_curves
+
+    results = collect(out, cross_episodes)
+    text = table(results)
+    note = (f"reached {STYLE_TARGET:.0%}: seeds with an evaluation at >= {STYLE_TARGET:.0%} style "
+            "success; env steps, scores used, wall s: at the first such evaluation, median "
+            "(min-max) over those seeds; final T: style success of the final model judged by "
+            "teacher T, over finished seeds (its own teacher: the run's final evaluation; the "
+            f"others: {cross_episodes} episodes)")
+    report, curves = Path(out) / REPORT_FILE, Path(out) / CURVES_FILE
+    report.write_text(f"{text}\n\n{textwrap.fill(note, 100)}\n")
+    plot_curves({r.name: r.evaluations for r in results}, curves)
+    return text, report, curves

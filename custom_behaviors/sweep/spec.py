@@ -1,0 +1,200 @@
+"""A sweep spec (TOML): base train settings, a grid of settings to vary, and the seeds.
+
+    [base]                      any TrainConfig field: one value
+    teacher = "side_press"
+    [grid]                      any TrainConfig field: a list of values (the grid is their product)
+    label_mode = ["adaptive", "hard", "soft"]
+    [seeds]
+    values = [0, 1, 2]
+
+Everything is checked here, before Ray starts or OUT is made: a typo found after an hour of
+trials costs an hour. Errors name the spec key (`grid.label_mode[1]`) and what was expected.
+"""
+
+from __future__ import annotations
+
+import difflib
+import itertools
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from custom_behaviors import registry
+from custom_behaviors.errors import UserError
+from custom_behaviors.training.config import TrainConfig
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the same parser, as a package (in the sweep extra)
+    import tomli as tomllib  # type: ignore[no-redef]
+
+SECTIONS = ("base", "grid", "seeds")
+PLUGINS = {"teacher": "teachers", "robot": "robots", "task": "tasks"}  # setting: registry kind
+KINDS = {int: "an integer", float: "a number", str: "a string"}
+DEFAULT_THREADS = 1  # trials run side by side: one torch thread each (DESIGN.md's speed facts)
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One training run of the sweep: a grid point and a seed."""
+
+    name: str  # its run directory's name under OUT/trials/
+    setting: str  # the grid point's name, shared by its seeds
+    seed: int
+    settings: dict[str, Any]  # TrainConfig(**settings) is the run's config
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    base: dict[str, Any]
+    grid: dict[str, list[Any]]
+    seeds: list[int]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"base": self.base, "grid": self.grid, "seeds": self.seeds}
+
+    def points(self) -> list[dict[str, Any]]:
+        """Every grid point, in the spec's order (the last key varies fastest)."""
+        keys = list(self.grid)
+        combinations = itertools.product(*self.grid.values())
+        return [dict(zip(keys, values, strict=True)) for values in combinations]
+
+    def trials(self) -> list[Trial]:
+        trials = []
+        for point in self.points():
+            setting = setting_name(point)
+            for seed in self.seeds:
+                settings = {"threads": DEFAULT_THREADS, **self.base, **point, "seed": seed}
+                trials.append(Trial(f"{setting}-seed{seed}", setting, seed, settings))
+        return trials
+
+
+def setting_name(point: dict[str, Any]) -> str:
+    """`label_mode=hard,teacher_noise=0.8`: readable in a folder name and a table row."""
+    if not point:
+        return "base"
+    return ",".join(f"{key}={_slug(value)}" for key, value in point.items())
+
+
+def _slug(value: Any) -> str:
+    return str(value).replace("/", "_").replace(":", "_").replace(" ", "_")
+
+
+def load_spec(path: Path) -> SweepSpec:
+    """Read and check a spec file; raises UserError naming the key at fault."""
+    try:
+        with open(path, "rb") as stream:
+            raw = tomllib.load(stream)
+    except FileNotFoundError:
+        raise UserError(f"sweep spec {str(path)!r}: no such file") from None
+    except tomllib.TOMLDecodeError as error:
+        raise UserError(f"sweep spec {str(path)!r} is not valid TOML: {error}") from None
+    try:
+        return parse_spec(raw)
+    except UserError as error:
+        raise UserError(f"sweep spec {str(path)!r}: {error}") from None
+
+
+def parse_spec(raw: dict[str, Any]) -> SweepSpec:
+    unknown = [key for key in raw if key not in SECTIONS]
+    if unknown:
+        raise UserError(f"unknown section [{unknown[0]}]; expected [base], [grid] and [seeds]")
+    for section in SECTIONS:
+        if not isinstance(raw.get(section, {}), dict):
+            raise UserError(f"{section} must be a table [{section}], not {raw[section]!r}")
+    base = {key: _checked(f"base.{key}", key, value)
+            for key, value in raw.get("base", {}).items()}
+    grid = {key: _checked_list(f"grid.{key}", key, values)
+            for key, values in raw.get("grid", {}).items()}
+    seeds = _seeds(raw.get("seeds"))
+    spec = SweepSpec(base, grid, seeds)
+    _check_configs(spec)
+    return spec
+
+
+def _field_kinds() -> dict[str, type]:
+    return {entry.name: type(entry.default) for entry in fields(TrainConfig)}
+
+
+def _check_key(where: str, key: str) -> type:
+    """The setting's type; refuses a key that is not a setting a sweep may vary."""
+    kinds = _field_kinds()
+    if key == "seed":
+        raise UserError(f"{where}: seeds go in [seeds] values = [...], not in [base] or [grid]")
+    if key not in kinds:
+        close = difflib.get_close_matches(key, kinds, n=1)
+        hint = f"did you mean {close[0]!r}?" if close else f"expected one of {', '.join(kinds)}"
+        raise UserError(f"{where}: unknown setting {key!r}; {hint}")
+    return kinds[key]
+
+
+def _checked(where: str, key: str, value: Any) -> Any:
+    kind = _check_key(where, key)
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if not isinstance(value, kind) or isinstance(value, bool):
+        raise UserError(f"{where} = {value!r}: expected {KINDS[kind]}")
+    return value
+
+
+def _checked_list(where: str, key: str, values: Any) -> list[Any]:
+    _check_key(where, key)
+    if not isinstance(values, list) or not values:
+        raise UserError(f"{where} = {values!r}: expected a non-empty list of values to try")
+    checked = [_checked(f"{where}[{index}]", key, value) for index, value in enumerate(values)]
+    slugs = [_slug(value) for value in checked]
+    for index, slug in enumerate(slugs):
+        if slugs.index(slug) != index:
+            raise UserError(f"{where}[{index}] = {values[index]!r}: given twice (as {slug!r})")
+    return checked
+
+
+def _seeds(section: dict[str, Any] | None) -> list[int]:
+    if not section or "values" not in section:
+        raise UserError("no seeds: add [seeds] values = [0, 1, 2]")
+    extra = [key for key in section if key != "values"]
+    if extra:
+        raise UserError(f"seeds.{extra[0]}: unknown key; [seeds] takes only values = [...]")
+    values = section["values"]
+    if not isinstance(values, list) or not values:
+        raise UserError(f"seeds.values = {values!r}: expected a non-empty list of integers")
+    for index, seed in enumerate(values):
+        if not isinstance(seed, int) or isinstance(seed, bool):
+            raise UserError(f"seeds.values[{index}] = {seed!r}: expected an integer seed")
+        if values.index(seed) != index:
+            raise UserError(f"seeds.values[{index}] = {seed}: given twice")
+    return list(values)
+
+
+def _check_configs(spec: SweepSpec) -> None:
+    """Let TrainConfig refuse what it refuses, blaming the narrowest spec key."""
+    for key, value in spec.base.items():
+        _try_config(f"base.{key}", {key: value})
+    for key, values in spec.grid.items():
+        for index, value in enumerate(values):
+            _try_config(f"grid.{key}[{index}]", {**spec.base, key: value})
+    for point in spec.points():
+        _try_config(f"grid point {setting_name(point)}", {**spec.base, **point})
+    _check_plugins(spec)
+
+
+def _check_plugins(spec: SweepSpec) -> None:
+    """The teacher, robot and task each trial names must load, or every trial would fail."""
+    defaults = {entry.name: entry.default for entry in fields(TrainConfig)}
+    for key, kind in PLUGINS.items():
+        if key not in defaults:
+            continue
+        places = {spec.base.get(key, defaults[key]): f"base.{key}"}
+        places.update({value: f"grid.{key}[{i}]" for i, value in enumerate(spec.grid.get(key, []))})
+        for value, where in places.items():
+            try:
+                registry.load(kind, value)
+            except UserError as error:
+                raise UserError(f"{where}: {error}") from None
+
+
+def _try_config(where: str, settings: dict[str, Any]) -> None:
+    try:
+        TrainConfig(**settings)
+    except UserError as error:
+        raise UserError(f"{where}: {error}") from None
