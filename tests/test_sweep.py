@@ -1,0 +1,242 @@
+"""Sweeps: specs refused before anything starts, the report's figures, and tiny sweeps on a local
+Ray (each trial ~1,000 env steps): complete run directories, a report, and a killed sweep resumed
+without training a finished trial again."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from custom_behaviors.cli import main
+from custom_behaviors.sweep import cross_check, report, runner
+from custom_behaviors.sweep.out_folder import SWEEP_FILE, write_sweep
+from custom_behaviors.sweep.spec import load_spec, parse_spec
+from custom_behaviors.training.config import TrainConfig
+from custom_behaviors.training.run_directory import RunDirectory
+
+ROOT = Path(__file__).resolve().parents[1]
+# Real trials on small nets: seconds each, the whole code path.
+TINY_BASE = """[base]
+teacher = "side_press"
+warmup_steps = 200
+eval_every = 500
+eval_episodes = 2
+record_every = 0
+checkpoint_every = 500
+stage1_every = 5
+batch_size = 32
+net_width = 32
+reward_updates = 5
+"""
+GOOD = TINY_BASE + """total_steps = 1000
+[grid]
+label_mode = ["adaptive", "hard"]
+[seeds]
+values = [0]
+"""
+RUN_FILES = ("config.json", "metrics.jsonl", "scores.sqlite", "model.zip", "reward_model.pt",
+             "checkpoint/agent.zip", "checkpoint/replay_buffer.pkl", "checkpoint/state.json")
+
+
+def write_spec(tmp_path: Path, text: str, name: str = "spec.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture
+def no_ray_start(monkeypatch: pytest.MonkeyPatch) -> None:
+    def refuse(address: str | None) -> None:
+        raise AssertionError("Ray was started for a sweep that should have been refused")
+
+    monkeypatch.setattr(runner, "start_ray", refuse)
+
+
+def changed(old: str, new: str) -> str:
+    assert old in GOOD
+    return GOOD.replace(old, new)
+
+
+BAD_SPECS = [
+    (GOOD + "[extra]\nx = 1\n", "unknown section [extra]"),
+    (changed("reward_updates", "reward_update"), "base.reward_update: unknown setting"),
+    (changed("label_mode =", "label_mood ="),
+     "grid.label_mood: unknown setting 'label_mood'; did you mean 'label_mode'?"),
+    (changed('"hard"]', '"fuzzy"]'), "grid.label_mode[1]: --label-mode 'fuzzy': expected one of"),
+    (changed("= 1000", '= "lots"'), "base.total_steps = 'lots': expected an integer"),
+    (changed("= 1000", "= -5"), "base.total_steps: --total-steps -5: expected a positive number"),
+    (changed("[seeds]\nvalues = [0]\n", ""), "no seeds"),
+    (changed("values = [0]", "values = []"), "seeds.values = []"),
+    (changed("= [0]", '= [0, "one"]'), "seeds.values[1] = 'one': expected an integer"),
+    (changed('["adaptive", "hard"]', "[]"), "grid.label_mode = []: expected a non-empty list"),
+    (changed("total_steps = 1000", "seed = 3"), "base.seed: seeds go in [seeds]"),
+    (changed('"side_press"', '"nobody"'), "base.teacher: unknown teacher 'nobody'"),
+    ("[base\n", "is not valid TOML"),
+]
+
+
+@pytest.mark.parametrize(("text", "expected"), BAD_SPECS)
+def test_bad_specs_are_refused_naming_the_key_with_nothing_written(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], no_ray_start: None, text: str,
+        expected: str) -> None:
+    out = tmp_path / "out"
+    assert main(["sweep", str(write_spec(tmp_path, text)), "--out", str(out)]) == 2
+    assert expected in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("spec", sorted((ROOT / "benchmarks" / "sweeps").glob("*.toml")),
+                         ids=lambda path: path.name)
+def test_the_benchmark_specs_are_valid(spec: Path) -> None:
+    trials = load_spec(spec).trials()
+    assert len(trials) >= 10 and len({trial.name for trial in trials}) == len(trials)
+
+
+def test_an_out_folder_of_another_spec_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], no_ray_start: None) -> None:
+    out = tmp_path / "out"
+    first = write_spec(tmp_path, GOOD, "first.toml")
+    write_sweep(out, parse_spec({"base": {}, "grid": {}, "seeds": {"values": [0]}}), first)
+    held = (out / SWEEP_FILE).read_text()
+    assert main(["sweep", str(first), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "holds a sweep of a different spec (it differs in base, grid)" in err
+    assert "another --out" in err
+    assert (out / SWEEP_FILE).read_text() == held
+
+
+def test_without_ray_the_sweep_says_how_to_install_it(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
+    monkeypatch.setitem(sys.modules, "ray.tune", None)
+    out = tmp_path / "out"
+    assert main(["sweep", str(write_spec(tmp_path, GOOD)), "--out", str(out)]) == 2
+    assert 'pip install -e ".[sweep]"' in capsys.readouterr().err
+    assert not out.exists()
+
+
+def table_rows(text: str) -> list[list[str]]:
+    """The report table's setting rows, split into words."""
+    settings = ("label_mode=", "total_steps=")
+    return [line.split() for line in text.splitlines() if line.startswith(settings)]
+
+
+def fake_trial(path: Path, evals: list[tuple[int, int, float]], finished: bool) -> None:
+    """A side_press run directory as training leaves it, for the report, from (env steps,
+    scores used, style success) per evaluation; a finished one has tip_vertical's figure cached."""
+    run = RunDirectory.create(path, TrainConfig(teacher="side_press"))
+    for steps, scores, style in evals:
+        run.log("eval", env_steps=steps, scores_used=scores, wall_seconds=steps / 10,
+                teacher="side_press", success=style, style_success=style, teacher_score=5.0)
+    if finished:
+        steps, scores, style = evals[-1]
+        run.log("summary", env_steps=steps, scores_used=scores, style_success=style)
+        (path / "model.zip").write_bytes(b"")  # never loaded: the cache below answers
+        (path / "cross_eval.json").write_text(json.dumps(
+            {"episodes": 3, "env_steps": steps, "style_success": {"tip_vertical": 0.25}}))
+
+
+def test_the_report_reads_partial_sweeps(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    for module in (cross_check, report):  # the teachers the fake caches cover
+        monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
+    out = tmp_path / "out"
+    grid = {"label_mode": ["adaptive", "hard"]}
+    spec = parse_spec({"grid": grid, "seeds": {"values": [0, 1, 2]}})
+    write_sweep(out, spec, tmp_path / "spec.toml")
+    trials = out / "trials"
+    fake_trial(trials / "label_mode=adaptive-seed0", [(1000, 5, 0.5), (2000, 10, 0.9)], True)
+    fake_trial(trials / "label_mode=adaptive-seed1", [(1000, 10, 1.0), (2000, 15, 1.0)], True)
+    fake_trial(trials / "label_mode=adaptive-seed2", [(1000, 5, 0.0)], False)  # still running
+    fake_trial(trials / "label_mode=hard-seed0", [(1000, 5, 0.2)], False)  # seeds 1, 2 not begun
+    assert main(["sweep-report", str(out), "--cross-episodes", "3"]) == 0
+    text = capsys.readouterr().out
+    rows = {row[0]: " ".join(row[1:]) for row in table_rows(text)}
+    # finished, reached 90%, then at the first 90%: env steps, scores used, wall s; then the final
+    # style success judged by side_press (the runs' own final evaluations) and by tip_vertical
+    assert rows["label_mode=adaptive"] == \
+        "2 of 3 2 of 3 1500 (1000-2000) 10 150 (100-200) 95% (90-100%) 25%"
+    assert rows["label_mode=hard"] == "0 of 3 0 of 3 - - - - -"
+    assert (out / "report.txt").read_text().startswith(text.split("\n\n")[0])
+    assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.slow
+def test_a_tiny_sweep_writes_complete_run_directories_and_a_report(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("ray")
+    out = tmp_path / "out"
+    spec = write_spec(tmp_path, GOOD)
+    assert main(["sweep", str(spec), "--out", str(out), "--cross-episodes", "2"]) == 0
+    text = capsys.readouterr().out
+    for name in ("label_mode=adaptive-seed0", "label_mode=hard-seed0"):
+        trial = out / "trials" / name
+        for file in RUN_FILES:
+            assert (trial / file).is_file(), (name, file)
+        run = RunDirectory.open(trial)
+        assert run.config().threads == 1 and run.config().label_mode in name
+        assert [e["env_steps"] for e in run.metrics("eval")] == [500, 1000]
+        assert run.metrics("summary")
+    assert [row[:3] for row in table_rows(text)] == [
+        ["label_mode=adaptive", "1", "of"], ["label_mode=hard", "1", "of"]]
+    assert "final side_press" in text and "final tip_vertical" in text
+    assert (out / "curves.png").is_file() and (out / "report.txt").is_file()
+    # The trials are ordinary runs: `eval` works on one.
+    assert main(["eval", str(out / "trials" / "label_mode=hard-seed0"), "--episodes", "1"]) == 0
+    capsys.readouterr()
+
+    # Started again, a finished sweep trains nothing and starts no Ray.
+    before = {p: p.read_bytes() for p in out.glob("trials/*/metrics.jsonl")}
+    assert main(["sweep", str(spec), "--out", str(out), "--cross-episodes", "2"]) == 0
+    assert "2 already finished, 0 to run" in capsys.readouterr().out
+    assert {p: p.read_bytes() for p in out.glob("trials/*/metrics.jsonl")} == before
+
+
+@pytest.mark.slow
+def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("ray")
+    out = tmp_path / "out"
+    grid = "[grid]\ntotal_steps = [500, 1500]\n[seeds]\nvalues = [0]\n"
+    spec = write_spec(tmp_path, TINY_BASE + grid)
+    short, long = (out / "trials" / f"total_steps={n}-seed0" for n in (500, 1500))
+    command = [sys.executable, "-m", "custom_behaviors.cli", "sweep", str(spec), "--out", str(out),
+               "--max-concurrent", "1", "--cross-episodes", "0"]
+    # Its own session: the kill takes the driver and the Ray it started, as a killed job would.
+    sweep = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                             start_new_session=True)
+    try:
+        deadline = time.monotonic() + 150
+        while not (RunDirectory(short).metrics("summary") and (long / "checkpoint").is_dir()):
+            assert sweep.poll() is None, "the sweep ended before it could be killed"
+            assert time.monotonic() < deadline, "the sweep took too long"
+            time.sleep(0.3)
+    finally:
+        with contextlib.suppress(ProcessLookupError):  # already gone: the assertion says why
+            os.killpg(sweep.pid, signal.SIGKILL)
+        sweep.wait()
+    assert not RunDirectory(long).metrics("summary"), "the long trial finished before the kill"
+    short_metrics = (short / "metrics.jsonl").read_text()
+    long_metrics = (long / "metrics.jsonl").read_text()
+
+    assert main(["sweep", str(spec), "--out", str(out), "--cross-episodes", "0"]) == 0
+    text = capsys.readouterr().out
+    assert "1 already finished, 1 to run" in text
+    assert (short / "metrics.jsonl").read_text() == short_metrics  # not trained again
+    resumed = (long / "metrics.jsonl").read_text()
+    assert resumed.startswith(long_metrics)  # the same run, appended to: resumed, not restarted
+    run = RunDirectory.open(long)
+    assert run.metrics("summary")[-1]["env_steps"] == 1500
+    assert [e["env_steps"] for e in run.metrics("eval")][-1] == 1500
+    assert [row[:2] for row in table_rows(text)] == [["total_steps=500", "1"],
+                                                     ["total_steps=1500", "1"]]
