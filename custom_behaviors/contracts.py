@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from custom_behaviors.scene_model import SceneShape
+from custom_behaviors.recording.scene_model import SceneShape
 from custom_behaviors.sim import Simulation
 
 

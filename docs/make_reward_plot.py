@@ -23,14 +23,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from custom_behaviors.errors import UserError  # noqa: E402
-from custom_behaviors.recording import EpisodeTrace  # noqa: E402
-from custom_behaviors.recording_series import (  # noqa: E402
+from custom_behaviors.recording.series import (  # noqa: E402
     FIT_SERIES_NAME,
     affine_fit,
     contact_codes,
 )
-from custom_behaviors.recording_sidecar import load_sidecar  # noqa: E402
-from custom_behaviors.viewing import recording_sidecars  # noqa: E402
+from custom_behaviors.recording.sidecar import load_sidecar  # noqa: E402
+from custom_behaviors.recording.trace import EpisodeTrace  # noqa: E402
+from custom_behaviors.recording.viewing import recording_sidecars  # noqa: E402
 
 CONTACT_NAMES = ("none", "fingertip", "side", "both")
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from custom_behaviors.cached_files import text_file
 from custom_behaviors.contracts import Task, ToolState
-from custom_behaviors.scene_model import SceneShape
+from custom_behaviors.recording.scene_model import SceneShape
 from custom_behaviors.sim import Simulation
 
 SUCCESS_DEPTH = 0.006  # metres: half the cap's travel, a press no resting touch reaches

@@ -6,6 +6,7 @@ import os
 import socket
 import stat
 import subprocess
+import sys
 import threading
 import time
 import urllib.request
@@ -19,11 +20,11 @@ from rerun.chunk import RrdReader
 
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
-from custom_behaviors.recording import EpisodeTrace, record_episodes
-from custom_behaviors.recording_series import FIT_SERIES_NAME, affine_fit
-from custom_behaviors.recording_sidecar import load_sidecar
+from custom_behaviors.recording import EpisodeTrace, record_episodes, traces_for_episodes, view_run
+from custom_behaviors.recording.series import FIT_SERIES_NAME, affine_fit
+from custom_behaviors.recording.sidecar import load_sidecar
+from custom_behaviors.recording.viewing import collect_traces
 from custom_behaviors.teacher import load_teacher
-from custom_behaviors.viewing import collect_traces, view_run
 from tests.scripted_presses import run_episode, side_press, tip_press
 
 ROOT = "/eval_20000/episode_0"
@@ -254,6 +255,29 @@ def test_record_refuses_a_reward_that_is_not_one_value_per_step(tmp_path: Path, 
     with pytest.raises(ValueError, match="learned_reward"):
         record_episodes(tmp_path / "eval_1.rrd", [short], env.robot.urdf_path(), env.robot.joint_names)
     assert not list(tmp_path.iterdir())
+
+
+def test_traces_for_episodes_label_each_episode_with_its_reward_and_the_teachers_intent(
+    tip_trace: EpisodeTrace, side_trace: EpisodeTrace
+) -> None:
+    teacher = load_teacher("side_press")
+    episodes = [tip_trace.episode, side_trace.episode]
+    traces = traces_for_episodes(episodes, teacher, made_up_reward, label_prefix="eval 900 steps")
+    assert [trace.label for trace in traces] == ["eval 900 steps / episode 0", "eval 900 steps / episode 1"]
+    for trace, episode in zip(traces, episodes):
+        assert trace.teacher == "side_press" and trace.episode is episode
+        np.testing.assert_array_equal(trace.learned_reward, made_up_reward(episode))
+        np.testing.assert_array_equal(trace.intent, teacher.intent(episode))
+
+
+def test_tasks_and_the_package_load_without_rerun() -> None:
+    """Every task imports the scene model from this package: that must not pull in rerun."""
+    code = (
+        "import sys, custom_behaviors.recording, custom_behaviors.tasks.push_button; "
+        "assert 'rerun' not in sys.modules, 'rerun loaded'; "
+        "from custom_behaviors.recording import record_episodes; assert 'rerun' in sys.modules"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
 
 
 @pytest.fixture(scope="module")

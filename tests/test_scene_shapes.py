@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.scene_model import SceneShape, shapes_from_json, shapes_to_json
+from custom_behaviors.recording.scene_model import SceneShape, shapes_from_json, shapes_to_json
 from tests.scripted_presses import tip_press
 
 

@@ -8,7 +8,7 @@ glance; more go in tabs, one per trace, where a grid cell would be too small to 
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import rerun.blueprint as rrb
 

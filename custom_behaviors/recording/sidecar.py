@@ -5,7 +5,7 @@
 in one blueprint without re-running any policy. The format is plain arrays (no pickles):
 
 - `format`, `application_id`, `urdf_path`, `urdf_text`, `joint_names`, `robot_base_position`,
-  `task_shapes` (JSON text, `custom_behaviors.scene_model`), `trace_count`;
+  `task_shapes` (JSON text, `custom_behaviors.recording.scene_model`), `trace_count`;
 - per trace i: `trace{i}.label`, `trace{i}.teacher`, `trace{i}.learned_reward` (T,),
   `trace{i}.intent` (T,), and `trace{i}.episode.<field>` for every array of `EpisodeRecord`
   (`touching_links` as JSON text).
@@ -20,19 +20,17 @@ import json
 import os
 import uuid
 import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from custom_behaviors.cached_files import text_file
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
-from custom_behaviors.scene_model import SceneModel, shapes_from_json, shapes_to_json
-
-if TYPE_CHECKING:
-    from custom_behaviors.recording import EpisodeTrace
+from custom_behaviors.recording.scene_model import SceneModel, shapes_from_json, shapes_to_json
+from custom_behaviors.recording.trace import EpisodeTrace
 
 FORMAT = "custom-behaviors-traces/1"
 _ARRAY_FIELDS = tuple(
@@ -44,7 +42,7 @@ _ARRAY_FIELDS = tuple(
 class SidecarContents:
     """What one sidecar holds: the traces and what is needed to draw the robot again."""
 
-    traces: tuple["EpisodeTrace", ...]
+    traces: tuple[EpisodeTrace, ...]
     scene_model: SceneModel  # its URDF is a file that exists now (rewritten from the stored text if needed)
     application_id: str
 
@@ -65,7 +63,7 @@ def partial_path(path: Path) -> Path:
 
 def save_sidecar(
     path: Path,
-    traces: Sequence["EpisodeTrace"],
+    traces: Sequence[EpisodeTrace],
     scene_model: SceneModel,
     application_id: str,
 ) -> Path:
@@ -104,8 +102,6 @@ def save_sidecar(
 
 def load_sidecar(path: Path) -> SidecarContents:
     """Read a sidecar back. Raises UserError naming the file if it is unreadable or foreign."""
-    from custom_behaviors.recording import EpisodeTrace  # recording imports this module
-
     try:
         with np.load(path, allow_pickle=False) as data:
             stored = {key: data[key] for key in data.files}

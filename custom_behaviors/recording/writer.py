@@ -1,16 +1,17 @@
 """Rerun recordings of finished episodes: the learned per-step reward beside the teacher's intent.
 
-The training loop calls `record_episodes` after an evaluation; `custom-behaviors view` merges
-what it wrote (see `custom_behaviors.viewing`). Each trace lives under its own entity root
+After an evaluation the training loop builds traces (`custom_behaviors.recording.trace`) and
+calls `record_episodes`; `custom-behaviors view` merges what it wrote (see
+`custom_behaviors.recording.viewing`). Each trace lives under its own entity root
 `/<recording name>/episode_<k>`, on the timeline "step" (step s: the state after the s-th
 action, s = 1..T), so episodes under several teachers or at several stages of training sit side
 by side in one recording:
 
 - `<root>/plots/...` and `<root>/about`: the learned reward (affine fit to the intent) and the
-  intent on one plot, press depth, contact kind (`custom_behaviors.recording_series`);
+  intent on one plot, press depth, contact kind (`custom_behaviors.recording.series`);
 - `<root>/scene/...`: the arm, the task's shapes (for PushButton a table and a button) and the
-  TCP path in 3D (`custom_behaviors.recording_arm`);
-- a blueprint with the 3D view beside the plots, per trace (`custom_behaviors.recording_layout`).
+  TCP path in 3D (`custom_behaviors.recording.arm`);
+- a blueprint with the 3D view beside the plots, per trace (`custom_behaviors.recording.layout`).
 
 Every per-step series goes out in one `send_columns` call once the episode has ended, so
 recording costs milliseconds (two 100-step episodes: ~0.06 s), not a log call per step.
@@ -19,53 +20,18 @@ recording costs milliseconds (two 100-step episodes: ~0.06 s), not a log call pe
 from __future__ import annotations
 
 import os
-import re
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import rerun as rr
 
-from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.recording_arm import RobotMeshes, log_arm_scene
-from custom_behaviors.recording_layout import blueprint_for
-from custom_behaviors.recording_series import log_series
-from custom_behaviors.recording_sidecar import partial_path, save_sidecar, sidecar_path
-from custom_behaviors.scene_model import SceneModel, SceneShape
-
-
-@dataclass(frozen=True)
-class EpisodeTrace:
-    """One finished episode with the learned reward and the teacher's intent at each step."""
-
-    label: str  # e.g. "eval 20000 steps / episode 3"
-    teacher: str  # teacher name whose intent is shown
-    episode: EpisodeRecord
-    learned_reward: np.ndarray  # (T,) r_theta per step
-    intent: np.ndarray  # (T,) teacher's per-step intent in [0, 1]
-
-
-def entity_part(name: str) -> str:
-    """`name` as one plain entity-path part (letters, digits, '_', '-')."""
-    return re.sub(r"[^A-Za-z0-9_-]+", "_", name).strip("_") or "recording"
-
-
-def trace_root(recording_name: str, index: int) -> str:
-    """The entity root of trace `index` of the recording called `recording_name`."""
-    return f"/{entity_part(recording_name)}/episode_{index}"
-
-
-def check_trace(trace: EpisodeTrace) -> None:
-    """Raise ValueError if the trace's arrays do not give one finite value per step."""
-    steps = len(trace.episode)
-    for name in ("learned_reward", "intent"):
-        values = np.asarray(getattr(trace, name))
-        if values.shape != (steps,) or not np.all(np.isfinite(values)):
-            raise ValueError(
-                f"trace {trace.label!r}: {name} must hold one finite value per step, shape "
-                f"({steps},); got shape {values.shape}"
-            )
+from custom_behaviors.recording.arm import RobotMeshes, log_arm_scene
+from custom_behaviors.recording.layout import blueprint_for
+from custom_behaviors.recording.scene_model import SceneModel, SceneShape
+from custom_behaviors.recording.series import log_series
+from custom_behaviors.recording.sidecar import partial_path, save_sidecar, sidecar_path
+from custom_behaviors.recording.trace import EpisodeTrace, check_trace, trace_root
 
 
 def send_traces(
@@ -155,3 +121,4 @@ def record_episodes(
     write_recording(path, rooted, scene_model, application_id, robot_meshes)
     save_sidecar(sidecar_path(path), traces, scene_model, application_id)
     return path
+

@@ -10,12 +10,13 @@ moves down by (a button cap under a press).
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import Literal, Sequence
+from typing import Literal
 
 import numpy as np
 
-from custom_behaviors.episode import EpisodeRecord, INFO_FIELDS
+from custom_behaviors.episode import INFO_FIELDS, EpisodeRecord
 
 ShapeKind = Literal["box", "cylinder"]
 _SIZE_LENGTHS = {"box": 3, "cylinder": 2}  # box: half extents x, y, z; cylinder: radius, length

@@ -1,11 +1,11 @@
 """`custom-behaviors view RUN`: every recorded evaluation of a run, merged into one recording.
 
 The training loop writes RUN/recordings/eval_<env steps>.rrd and its sidecar .npz at every
-evaluation (`custom_behaviors.recording.record_episodes`). `view_run` rebuilds one recording,
-RUN/recordings/view.rrd, from the sidecars, so nothing is re-run: each trace keeps its entity
-root `/eval_<env steps>/episode_<k>`, and one blueprint lays them all out (a grid for a few, tabs
-for more). Then it opens the native viewer ('spawn'), serves the web viewer ('serve'), or just
-leaves the file ('save').
+evaluation (`custom_behaviors.recording.writer.record_episodes`). `view_run` rebuilds one
+recording, RUN/recordings/view.rrd, from the sidecars, so nothing is re-run: each trace keeps
+its entity root `/eval_<env steps>/episode_<k>`, and one blueprint lays them all out (a grid for
+a few, tabs for more). Then it opens the native viewer ('spawn'), serves the web viewer
+('serve'), or just leaves the file ('save').
 """
 
 from __future__ import annotations
@@ -20,9 +20,10 @@ from typing import Literal
 import rerun as rr
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.recording import EpisodeTrace, send_traces, trace_root, write_recording
-from custom_behaviors.recording_arm import RobotMeshes
-from custom_behaviors.recording_sidecar import SidecarContents, load_sidecar
+from custom_behaviors.recording.arm import RobotMeshes
+from custom_behaviors.recording.sidecar import SidecarContents, load_sidecar
+from custom_behaviors.recording.trace import EpisodeTrace, trace_root
+from custom_behaviors.recording.writer import send_traces, write_recording
 
 VIEW_NAME = "view"
 # Visual meshes cost ~7 MB an episode; past this many episodes the view draws collision hulls.

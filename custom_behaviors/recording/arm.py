@@ -24,7 +24,7 @@ import numpy as np
 import rerun as rr
 
 from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.scene_model import SceneModel, SceneShape
+from custom_behaviors.recording.scene_model import SceneModel, SceneShape
 
 RobotMeshes = Literal["visual", "collision"]
 # "visual": the URDF's rendered meshes, true to the look, ~7 MB per episode (COLLADA text).
@@ -140,12 +140,12 @@ def _log_task_shape(
 ) -> None:
     """A task's box or cylinder: its look once; its centre once if it stays put in this episode
     (a button base sits where the episode put it), else once per step."""
-    look = dict(colors=[shape.rgb], fill_mode="solid")
+    look = {"colors": [shape.rgb], "fill_mode": "solid"}
     if shape.kind == "box":
-        archetype, sizes = rr.Boxes3D, dict(half_sizes=[shape.size])
+        archetype, sizes = rr.Boxes3D, {"half_sizes": [shape.size]}
     else:
         radius, length = shape.size
-        archetype, sizes = rr.Cylinders3D, dict(radii=[radius], lengths=[length])
+        archetype, sizes = rr.Cylinders3D, {"radii": [radius], "lengths": [length]}
     centers = shape.centers(episode)
     if np.all(centers == centers[0]):  # an episode has at least one step
         rec.log(entity, archetype(centers=[centers[0]], **sizes, **look), static=True)
