@@ -12,7 +12,7 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
-from custom_behaviors.env import PushButtonEnv  # noqa: E402
+from custom_behaviors.env import RobotTaskEnv  # noqa: E402
 
 
 def main() -> None:
@@ -22,7 +22,7 @@ def main() -> None:
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
-    env = PushButtonEnv()
+    env = RobotTaskEnv()
     env.reset(seed=0)
     env.action_space.seed(0)
     start = time.perf_counter()

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Sequence
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.sweep.commands import add_sweep_commands
 from custom_behaviors.training.config import TrainConfig
 
 
@@ -28,10 +29,15 @@ RESUME_EXTENDS = ("total_steps", "max_scores")  # the budgets a resumed run may 
 
 def _train(args: argparse.Namespace) -> int:
     from custom_behaviors.training.run_directory import RunDirectory
-    from custom_behaviors.training.summary import summary_table
+    from custom_behaviors.training.preflight import check_plugins
+    from custom_behaviors.training.summary import stop_line, summary_table
     from custom_behaviors.training.trainer import Trainer
 
     settings = {entry.name: getattr(args, entry.name) for entry in fields(TrainConfig) if getattr(args, entry.name) is not None}
+    if args.full_budget:
+        if args.resume is not None:
+            raise UserError("--full-budget is a setting of a new run; on --resume, --total-steps trains on")
+        settings["stop_style_success"] = 0.0
     if args.resume is not None:
         fixed = [key for key in settings if key not in RESUME_EXTENDS]
         if fixed:
@@ -40,16 +46,25 @@ def _train(args: argparse.Namespace) -> int:
                 f"(only --total-steps and --max-scores may be raised on resume)"
             )
         run = RunDirectory.open(args.resume)
+        finished = run.finished()
+        if finished is not None and "total_steps" not in settings:
+            why = "its teacher was satisfied" if finished.get("stopped") == "satisfied" else "its step budget was spent"
+            raise UserError(
+                f"{run.path} finished at {finished.get('env_steps')} env steps ({why}); "
+                f"to train on, give --total-steps N with N above {finished.get('env_steps')}"
+            )
         if settings:
             run.extend(**settings)
         trainer = Trainer.resume(run, show_progress=not args.quiet)
     else:
         config = TrainConfig(**settings)
+        check_plugins(config)  # before anything is written: a refused command leaves nothing behind
         run_dir = args.run_dir or Path("runs") / f"{config.teacher.replace('/', '_').replace(':', '_')}-seed{config.seed}"
         trainer = Trainer(config, RunDirectory.create(run_dir, config), show_progress=not args.quiet)
     print(f"run directory: {trainer.run.path}", file=sys.stderr)
     summary = trainer.train()
     print(summary_table([summary]))
+    print(stop_line(summary, trainer.config))
     return 0
 
 
@@ -61,7 +76,7 @@ def _eval(args: argparse.Namespace) -> int:
 
 
 def _view(args: argparse.Namespace) -> int:
-    from custom_behaviors.viewing import view_run
+    from custom_behaviors.recording import view_run
 
     mode = "spawn" if args.spawn else "serve" if args.serve else "save"
     path = view_run(args.run, args.episode, mode)
@@ -86,6 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--run-dir", type=Path, help="where the run is written (default: runs/TEACHER-seedN)")
     train.add_argument("--resume", type=Path, metavar="RUN", help="continue a stopped run from its last checkpoint "
                        "(with --total-steps or --max-scores: train on past the old budget)")
+    train.add_argument("--full-budget", action="store_true", help="train all --total-steps, even once the "
+                       "teacher is satisfied (the same as --stop-style-success 0)")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     train.set_defaults(handler=_train)
 
@@ -105,6 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     teachers = commands.add_parser("teachers", help="list the installed teachers")
     teachers.set_defaults(handler=_teachers)
+    add_sweep_commands(commands)
     return parser
 
 

@@ -76,10 +76,6 @@ class Robot(ABC):
     def contacts(self, body: str, link: int) -> ContactReport:
         """Classify the robot's contacts with one link of another body."""
 
-    @abstractmethod
-    def joints_within_limits(self) -> bool:
-        """Whether every joint is inside its URDF limits (a check for tests and guards)."""
-
 
 class Task(ABC):
     """A task: owns its scene, its reset sampling and its success test."""

@@ -1,8 +1,9 @@
 """The gymnasium env that joins a robot and a task on one PyBullet simulation.
 
-Registered as ``custom_behaviors/PushButton-v0`` (the Panda and PushButton). Episodes have a
-fixed length and never stop early on success, so every trajectory a teacher scores has the
-same number of steps. The reward is the task's sparse success (1 when pressed, else 0): the
+`RobotTaskEnv` is generic over both (panda-gym's `RobotTaskEnv` is the model): any registered
+robot and task, by name or spec. Registered as ``custom_behaviors/PushButton-v0`` with the Panda
+and PushButton. Episodes have a fixed length and never stop early on success, so every
+trajectory a teacher scores has the same number of steps. The reward is the task's sparse success (1 when pressed, else 0): the
 reward that a learned reward replaces. Observations are the robot's entries followed by the
 task's, labelled in `observation_labels` (units in the robot's and task's docstrings).
 """
@@ -25,7 +26,7 @@ TIMESTEP = 1.0 / 240.0
 SUBSTEPS = 10
 
 
-class PushButtonEnv(gym.Env):
+class RobotTaskEnv(gym.Env):
     """A robot and a task on one simulation, with the gymnasium API.
 
     Args:
@@ -68,7 +69,6 @@ class PushButtonEnv(gym.Env):
             -np.inf, np.inf, shape=(len(self.observation_labels),), dtype=np.float32
         )
         self._steps = 0
-        self._rng = np.random.default_rng()
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -41,7 +41,7 @@ class Teacher(abc.ABC):
     ends; eval calls `satisfied` on every evaluation episode.
     """
 
-    name: str  # set on the class; a wrapper (e.g. NoisyTeacher) may refine it per instance
+    name: str  # set on the class; a wrapper (e.g. ImperfectTeacher) may refine it per instance
     description: str
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
@@ -134,6 +134,22 @@ def load_teacher(spec: str, **kwargs: Any) -> Teacher:
     if problem:
         raise UserError(f"teacher {spec!r} ({cls.__qualname__}) breaks the contract: {problem}")
     return teacher
+
+
+class TeacherFailed(UserError):
+    """The teacher's own code raised: its bug, reported as a message naming it, not a traceback."""
+
+
+def ask_score(teacher: Teacher, episode: EpisodeRecord, what: str) -> float | None:
+    """`teacher.score(episode)`, with an exception from the teacher's code turned into
+    TeacherFailed naming the teacher, `what` was being scored (e.g. "episode 12") and the error.
+    The score itself is checked where it is stored (`validate_score`)."""
+    try:
+        return teacher.score(episode)
+    except Exception as error:  # any bug in a plugin
+        raise TeacherFailed(
+            f"teacher {teacher.name!r} raised while scoring {what}: {type(error).__name__}: {error}"
+        ) from error
 
 
 def validate_score(teacher_name: str, value: object) -> float | None:

@@ -205,10 +205,3 @@ class Panda(Robot):
             fingertip = float(normal @ -self._tool.approach_axis) > FINGERTIP_NORMAL_COSINE
         side = bool(points) and (not fingertip or len(finger_points) < len(points))
         return ContactReport(touching, fingertip, side)
-
-    def joints_within_limits(self) -> bool:
-        tolerance = 1e-3  # radians: PyBullet's soft constraints allow sub-milliradian overshoot
-        return bool(
-            np.all(self._q >= self.kinematics.lower_limits - tolerance)
-            and np.all(self._q <= self.kinematics.upper_limits + tolerance)
-        )

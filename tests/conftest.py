@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from custom_behaviors.env import PushButtonEnv
+from custom_behaviors.env import RobotTaskEnv
 
 
 @pytest.fixture(scope="module")
-def env() -> PushButtonEnv:
-    environment = PushButtonEnv()
+def env() -> RobotTaskEnv:
+    environment = RobotTaskEnv()
     yield environment
     environment.close()

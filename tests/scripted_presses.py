@@ -10,7 +10,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from custom_behaviors.env import PushButtonEnv
+from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.robots.panda import tilt_of
 
@@ -18,14 +18,14 @@ from custom_behaviors.robots.panda import tilt_of
 FINGER_HALF_THICKNESS = 0.009
 PUSH = 0.015  # metres below the cap's rest height the scripts aim for (travel is 12 mm)
 
-Policy = Callable[[PushButtonEnv, dict[str, Any]], np.ndarray]
+Policy = Callable[[RobotTaskEnv, dict[str, Any]], np.ndarray]
 
 
 def _toward(current: np.ndarray, target: np.ndarray, max_step: float) -> np.ndarray:
     return np.clip((target - current) / max_step, -1.0, 1.0)
 
 
-def tip_press(env: PushButtonEnv, info: dict[str, Any]) -> np.ndarray:
+def tip_press(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
     """Gripper vertical, fingertips above the cap, then straight down onto it."""
     button, tip = info["button_position"], info["fingertip_position"]
     above = button + np.array([0.0, 0.0, 0.04])
@@ -36,7 +36,7 @@ def tip_press(env: PushButtonEnv, info: dict[str, Any]) -> np.ndarray:
     return np.append(translation, tilt).astype(np.float32)
 
 
-def side_press(env: PushButtonEnv, info: dict[str, Any]) -> np.ndarray:
+def side_press(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
     """Gripper turned parallel to the table, its fingers' underside lowered onto the cap."""
     button, tcp = info["button_position"], info["ee_position"]
     horizontal = tilt_of(info["approach_axis"]) > np.pi / 2 - 0.05
@@ -48,11 +48,11 @@ def side_press(env: PushButtonEnv, info: dict[str, Any]) -> np.ndarray:
     return np.append(translation, 1.0).astype(np.float32)
 
 
-def random_actions(env: PushButtonEnv, info: dict[str, Any]) -> np.ndarray:
+def random_actions(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
     return env.action_space.sample()
 
 
-def run_episode(env: PushButtonEnv, policy: Policy, seed: int) -> EpisodeRecord:
+def run_episode(env: RobotTaskEnv, policy: Policy, seed: int) -> EpisodeRecord:
     """One full episode under a policy, as the record a teacher sees."""
     _, info = env.reset(seed=seed)
     env.action_space.seed(seed)

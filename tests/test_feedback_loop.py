@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from custom_behaviors.noisy_teacher import NoisyTeacher
+from custom_behaviors.teacher_models import ImperfectTeacher
 from custom_behaviors.reward_learning.reward_model import RewardModel
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.teacher import Teacher, load_teacher
@@ -39,11 +39,11 @@ def test_fidelity_is_kendall_tau_against_the_noiseless_teacher(tmp_path: Path) -
     side_press = load_teacher("side_press")
     true_scores = np.array([side_press.score(episode) for episode in pool])
     assert len(set(true_scores)) == len(pool)  # distinct, so tau can reach +-1
-    loop = _loop(tmp_path, NoisyTeacher(side_press, 0.8, seed=0))
-    noise_before = loop.teacher.rng_state
+    loop = _loop(tmp_path, ImperfectTeacher(side_press, 0.8, seed=0))
+    noise_before = loop.teacher.state_dict()
     assert loop.held_out_fidelity(true_scores * 3.0 - 1.0, pool) == pytest.approx(1.0)
     assert loop.held_out_fidelity(-true_scores, pool) == pytest.approx(-1.0)
-    assert loop.teacher.rng_state == noise_before  # judged without drawing noise
+    assert loop.teacher.state_dict() == noise_before  # judged without drawing noise
     assert loop.held_out_fidelity(true_scores[:2], pool[:2]) is None  # too few to rank
     loop.learned.trained = False
     assert loop.held_out_fidelity(true_scores, pool) is None  # nothing learned yet

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from custom_behaviors.env import PushButtonEnv
+from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.robots.panda import tilted_gripper
 from custom_behaviors.robots.panda_kinematics import PandaKinematics
 
 LINKS = ("panda_link3", "panda_link5", "panda_link7", "panda_hand", "panda_hand_tcp", "panda_leftfinger")
 
 
-def test_pinocchio_matches_pybullet_link_poses(env: PushButtonEnv) -> None:
+def test_pinocchio_matches_pybullet_link_poses(env: RobotTaskEnv) -> None:
     client, body = env.sim.client, env.sim.bodies["panda"]
     joints, links = env.sim.joint_indices("panda"), env.sim.link_indices("panda")
     kinematics = PandaKinematics(env.robot.base_position)
@@ -37,7 +37,7 @@ def test_unknown_frame_is_named() -> None:
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
-def test_controller_tracks_commanded_translation(env: PushButtonEnv, axis: int) -> None:
+def test_controller_tracks_commanded_translation(env: RobotTaskEnv, axis: int) -> None:
     _, info = env.reset(seed=1)
     start = info["ee_position"].copy()
     action = np.zeros(4, dtype=np.float32)
@@ -52,7 +52,7 @@ def test_controller_tracks_commanded_translation(env: PushButtonEnv, axis: int) 
     assert np.degrees(np.arccos(-info["approach_axis"][2])) < 3.0
 
 
-def test_controller_tracks_commanded_tilt(env: PushButtonEnv) -> None:
+def test_controller_tracks_commanded_tilt(env: RobotTaskEnv) -> None:
     _, info = env.reset(seed=2)
     for _ in range(20):
         _, _, _, _, info = env.step(np.array([0.0, 0.0, 0.0, 1.0], dtype=np.float32))

@@ -168,6 +168,7 @@ _CHILD = textwrap.dedent(
 )
 
 
+@pytest.mark.slow
 def test_a_sigkill_mid_series_loses_no_committed_score(tmp_path: Path) -> None:
     path = tmp_path / "scores.sqlite"
     reported: list[tuple[int, int]] = []

@@ -34,6 +34,7 @@ def tiny_config(**overrides: object) -> TrainConfig:
     return TrainConfig(**values)
 
 
+@pytest.mark.slow
 def test_train_writes_a_complete_run_directory(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     run_dir = tmp_path / "run"
     assert main(["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY]) == 0
@@ -58,6 +59,7 @@ def test_train_writes_a_complete_run_directory(tmp_path: Path, capsys: pytest.Ca
     assert scoring and scoring[0]["scores_used"] == 5 and scoring[0]["relabelled"] == 1000
 
 
+@pytest.mark.slow
 def test_a_finished_run_trains_on_when_its_budget_is_raised(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     run_dir = tmp_path / "run"
     args = [*TINY]
@@ -79,6 +81,7 @@ def test_a_finished_run_trains_on_when_its_budget_is_raised(tmp_path: Path, caps
     assert episodes == list(range(12))  # the run went on where it stopped
 
 
+@pytest.mark.slow
 def test_relabelling_and_the_wrapper_give_the_reward_models_rewards(tmp_path: Path) -> None:
     config = tiny_config(total_steps=1000, eval_every=10_000, checkpoint_every=10_000)
     trainer = Trainer(config, RunDirectory.create(tmp_path / "run", config), show_progress=False)
@@ -100,6 +103,7 @@ def test_relabelling_and_the_wrapper_give_the_reward_models_rewards(tmp_path: Pa
     trainer.close()
 
 
+@pytest.mark.slow
 def test_td3_trains_through_the_same_path(tmp_path: Path) -> None:
     assert main(["train", "--teacher", "tip_vertical", "--algorithm", "td3", "--run-dir", str(tmp_path / "td3"), *TINY]) == 0
     run = RunDirectory.open(tmp_path / "td3")
@@ -107,6 +111,7 @@ def test_td3_trains_through_the_same_path(tmp_path: Path) -> None:
     assert (tmp_path / "td3" / "model.zip").is_file()
 
 
+@pytest.mark.slow
 def test_same_seed_same_run(tmp_path: Path) -> None:
     for name in ("a", "b"):
         config = tiny_config(total_steps=1100, eval_every=1100, checkpoint_every=10_000)
@@ -117,6 +122,7 @@ def test_same_seed_same_run(tmp_path: Path) -> None:
     assert evals[0] == evals[1]
 
 
+@pytest.mark.slow
 def test_resume_after_sigkill_keeps_every_score_and_continues(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     args = ["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY]
@@ -159,6 +165,7 @@ def test_resume_after_sigkill_keeps_every_score_and_continues(tmp_path: Path) ->
     assert all(-1 <= f <= 1 for f in fidelities), fidelities
 
 
+@pytest.mark.slow
 def test_eval_prints_the_cross_teacher_matrix(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     for teacher in ("side_press", "tip_vertical"):
         config = tiny_config(teacher=teacher, total_steps=400, warmup_steps=200, eval_every=400, checkpoint_every=10_000)
@@ -211,7 +218,7 @@ def test_run_dirs_that_are_not_runs_or_are_damaged(tmp_path: Path, capsys: pytes
 
 
 def test_true_reward_is_the_teachers_per_step_intent(env) -> None:  # noqa: ANN001 (fixture)
-    from custom_behaviors.noisy_teacher import NoisyTeacher
+    from custom_behaviors.teacher_models import ImperfectTeacher
     from custom_behaviors.teacher import load_teacher
     from custom_behaviors.training.rewards import TrueReward
     from tests.scripted_presses import run_episode, side_press
@@ -219,7 +226,7 @@ def test_true_reward_is_the_teachers_per_step_intent(env) -> None:  # noqa: ANN0
     teacher = load_teacher("side_press")
     episode = run_episode(env, side_press, seed=4)
     # Noise is on scores only: the true reward of a noisy teacher is still the clean intent.
-    reward = TrueReward(NoisyTeacher(teacher, 0.8, seed=0))
+    reward = TrueReward(ImperfectTeacher(teacher, 0.8, seed=0))
     infos = [{name: getattr(episode, name)[t] for name in (
         "ee_position", "fingertip_position", "approach_axis", "gripper_x_axis", "gripper_y_axis",
         "button_position", "press_depth", "fingertip_contact", "side_contact", "is_success",
@@ -228,14 +235,15 @@ def test_true_reward_is_the_teachers_per_step_intent(env) -> None:  # noqa: ANN0
     np.testing.assert_allclose(per_step, teacher.intent(episode), rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_a_noisy_teacher_is_judged_without_noise_and_resumes_its_noise_and_reward_scaling(tmp_path: Path) -> None:
     config = tiny_config(teacher_noise=0.8, eval_episodes=1, reward_scaling="standardize")
     trainer = Trainer(config, RunDirectory.create(tmp_path / "run", config), show_progress=False)
-    noise_before = trainer.teacher.rng_state
+    noise_before = trainer.teacher.state_dict()
     trainer.evaluate(0)
     # Evaluating draws no noise, so how often a run evaluates cannot change its training scores.
-    assert trainer.teacher.rng_state == noise_before
-    trainer.teacher.perturb(5.0)  # noise drawn before the checkpoint
+    assert trainer.teacher.state_dict() == noise_before
+    trainer.teacher.apply(trainer.teacher.chain[0], 5.0)  # noise drawn before the checkpoint
     trainer.learned.offset, trainer.learned.scale = 0.25, 0.5
     trainer.checkpoint(0)
     expected = [trainer.teacher.perturb(5.0) for _ in range(8)]

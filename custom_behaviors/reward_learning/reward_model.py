@@ -4,127 +4,33 @@ From the paper "Boosting Feedback Efficiency of Interactive RL by Adaptive Learn
 Scores" (Liu et al., 2023): an MLP gives a per-step reward in [-1, 1]; a trajectory's return
 R is the sum over its steps. For a pair (i, j) of scored trajectories the Bradley-Terry model
 P(i < j) = exp(R_j) / (exp(R_i) + exp(R_j)) is trained by cross-entropy against the label
-from their scores (`custom_behaviors.reward_learning.labels`), on pairs drawn by `custom_behaviors.reward_learning.pair_sampling`.
+from their scores (`labels`), on pairs drawn by `pair_sampling`; the network is `reward_net`.
 
 Trajectories of different lengths are padded and masked; padding never changes a return.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, fields
 from pathlib import Path
-from typing import Any, Literal, Sequence, get_args
+from typing import Any, Sequence
 
 import numpy as np
 import torch
 import torch.nn.functional as F
-from torch import nn
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.reward_learning.labels import LABEL_MODES, LabelConstants, LabelMode, label_pairs
-from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS, PairSampling, sample_pairs
-from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
+from custom_behaviors.reward_learning.labels import label_pairs
+from custom_behaviors.reward_learning.pair_sampling import sample_pairs
+from custom_behaviors.reward_learning.reward_net import (
+    REWARD_INPUTS, RewardInput, RewardModelConfig, RewardNet, masked_returns, pad_steps,
+)
+from custom_behaviors.reward_learning.scoring_records import ScoredSet
 
-RewardInput = Literal["state", "state_action"]
-REWARD_INPUTS: tuple[str, ...] = get_args(RewardInput)
+__all__ = ["REWARD_INPUTS", "RewardInput", "RewardModel", "RewardModelConfig", "RewardNet", "masked_returns"]
 
 _FORMAT_NAME = "custom-behaviors reward model"
 _FORMAT_VERSION = 1
-
-
-@dataclass(frozen=True)
-class RewardModelConfig:
-    """How r_theta is built and trained. Defaults: the paper's values."""
-
-    input: RewardInput = "state"
-    """What r_theta sees at each step: the state, or the state and the action."""
-    hidden_sizes: tuple[int, ...] = (256, 256, 256)
-    """Widths of the MLP's hidden layers (paper: 3 x 256)."""
-    leaky_relu_slope: float = 0.01
-    """Negative slope of the LeakyReLU between hidden layers (PyTorch's default)."""
-    lr: float = 1e-3
-    """Adam learning rate (paper: 1e-3)."""
-    batch_size: int = 128
-    """Pairs of trajectories per gradient step (paper: 128)."""
-    label_mode: LabelMode = "adaptive"
-    """Labels from two scores: "hard", "soft" (fixed alpha) or "adaptive" (paper's default)."""
-    soft_alpha: float = 0.05
-    """Smoothing of "soft" labels (paper: 0.05)."""
-    adaptive_lambda: float = 2.0
-    """lambda in the adaptive alpha = 1 / (|s_i - s_j| + lambda)^2 (paper: 2)."""
-    equality_band: float = 0.2
-    """Scores closer than this are a tie, label 0.5 / 0.5 (paper: 0.2)."""
-    pair_sampling: PairSampling = "priority"
-    """Pairs to train on: "uniform", "entropy" (PEBBLE) or "priority" (paper's default)."""
-    priority_beta: float = 3.0
-    """beta in the priority P(i) = s_i^beta / sum s_n^beta (paper: 3)."""
-    priority_floor: float = 0.1
-    """Scores below this count as this in the priority, so a 0 can still be drawn."""
-    entropy_candidate_factor: int = 10
-    """"entropy" sampling draws this many candidate pairs per kept pair (PEBBLE: 10)."""
-    normalize_inputs: bool = True
-    """Standardise each input dimension by the scored steps' mean and std, refit per update."""
-    seed: int = 0
-    """Seed of the initial weights: the same seed (and update rng) gives the same model."""
-
-    def __post_init__(self) -> None:
-        for name, value, allowed in (
-            ("input", self.input, REWARD_INPUTS),
-            ("label_mode", self.label_mode, LABEL_MODES),
-            ("pair_sampling", self.pair_sampling, PAIR_SAMPLINGS),
-        ):
-            if value not in allowed:
-                raise UserError(f"reward model {name} {value!r} is not one of {allowed}")
-        if self.batch_size < 1 or not self.hidden_sizes or min(self.hidden_sizes) < 1:
-            raise UserError(
-                f"reward model needs batch_size >= 1 (got {self.batch_size}) and at least one "
-                f"hidden layer of width >= 1 (got {self.hidden_sizes})"
-            )
-
-    @property
-    def label_constants(self) -> LabelConstants:
-        """The label formulas' constants from this config."""
-        return LabelConstants(
-            soft_alpha=self.soft_alpha,
-            adaptive_lambda=self.adaptive_lambda,
-            equality_band=self.equality_band,
-        )
-
-
-class RewardNet(nn.Module):
-    """r_theta: per-step input (..., in_dim) -> reward (...) in [-1, 1]."""
-
-    def __init__(self, in_dim: int, hidden_sizes: Sequence[int], leaky_relu_slope: float) -> None:
-        super().__init__()
-        layers: list[nn.Module] = []
-        width = in_dim
-        for hidden in hidden_sizes:
-            layers += [nn.Linear(width, hidden), nn.LeakyReLU(leaky_relu_slope)]
-            width = hidden
-        layers += [nn.Linear(width, 1), nn.Tanh()]  # paper: tanh bounds the per-step reward
-        self.body = nn.Sequential(*layers)
-        # Input standardisation, saved with the weights.
-        self.register_buffer("input_mean", torch.zeros(in_dim))
-        self.register_buffer("input_std", torch.ones(in_dim))
-
-    def forward(self, inputs: torch.Tensor) -> torch.Tensor:
-        return self.body((inputs - self.input_mean) / self.input_std).squeeze(-1)
-
-
-def masked_returns(net: RewardNet, inputs: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-    """Returns (B,) of padded trajectories (B, T_max, in_dim); mask (B, T_max): 1 on real steps."""
-    return (net(inputs) * mask).sum(dim=-1)
-
-
-def _pad(steps: Sequence[np.ndarray]) -> tuple[torch.Tensor, torch.Tensor]:
-    """Per-trajectory inputs (T_n, in_dim) zero-padded to (B, T_max, in_dim), and their mask."""
-    lengths = [s.shape[0] for s in steps]
-    padded = np.zeros((len(steps), max(lengths), steps[0].shape[1]), dtype=np.float32)
-    mask = np.zeros((len(steps), max(lengths)), dtype=np.float32)
-    for n, (s, length) in enumerate(zip(steps, lengths)):
-        padded[n, :length] = s
-        mask[n, :length] = 1.0
-    return torch.from_numpy(padded), torch.from_numpy(mask)
 
 
 class RewardModel:
@@ -144,7 +50,11 @@ class RewardModel:
     # Inputs
 
     def _step_inputs(self, states: np.ndarray, actions: np.ndarray | None) -> np.ndarray:
-        """Net inputs (T, in_dim) float32 from states (T, obs_dim) and actions (T, act_dim)."""
+        """Net inputs (T, in_dim) float32 from states (T, obs_dim) and actions (T, act_dim).
+
+        The one place that decides what the net reads: a state model ignores the actions, so
+        every caller passes them and none branches on the input kind.
+        """
         # Contiguous rows: a replay buffer hands over strided views (N, n_envs, obs_dim)[:, 0].
         states = np.ascontiguousarray(states, dtype=np.float32)
         if states.ndim != 2 or states.shape[1] != self.obs_dim:
@@ -189,10 +99,9 @@ class RewardModel:
         if n < 2:
             raise ValueError(f"the reward model needs at least 2 scored trajectories, got {n}")
         cfg = self.config
-        actions = scored.actions if cfg.input == "state_action" else [None] * n
-        steps = [self._step_inputs(s, a) for s, a in zip(scored.states, actions)]
+        steps = [self._step_inputs(s, a) for s, a in zip(scored.states, scored.actions)]
         self._fit_normalisation(steps)
-        inputs, mask = _pad(steps)
+        inputs, mask = pad_steps(steps)
         lengths = mask.sum(dim=1).long()
 
         def predict_returns(indices: np.ndarray) -> np.ndarray:
@@ -285,7 +194,7 @@ class RewardModel:
                     self._step_inputs(s, a)
                     for s, a in zip(states[start:stop], actions_seq[start:stop])
                 ]
-                inputs, mask = _pad(steps)
+                inputs, mask = pad_steps(steps)
                 returns[start:stop] = masked_returns(self.net, inputs, mask).double().numpy()
         return returns
 

@@ -18,89 +18,17 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 from types import TracebackType
-from typing import Any, Iterator, Mapping, NamedTuple
+from typing import Any, Iterator, Mapping
 
 import numpy as np
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.reward_learning.scoring_records import (
+    FORMAT_NAME, FORMAT_VERSION, LATEST, SCHEMA, ScoredSet, ScoreEvent, Trajectory, as_steps, decode,
+)
 from custom_behaviors.teacher import validate_score
 
-FORMAT_NAME = "custom-behaviors scoring buffer"
-FORMAT_VERSION = 1
-
-_SCHEMA = """
-CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE trajectories (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    episode_index INTEGER UNIQUE,
-    num_steps INTEGER NOT NULL,
-    states BLOB NOT NULL, states_dtype TEXT NOT NULL, states_shape TEXT NOT NULL,
-    actions BLOB NOT NULL, actions_dtype TEXT NOT NULL, actions_shape TEXT NOT NULL,
-    metadata TEXT NOT NULL,
-    created_at REAL NOT NULL
-);
-CREATE TABLE score_events (
-    seq INTEGER PRIMARY KEY AUTOINCREMENT,
-    trajectory_id INTEGER NOT NULL REFERENCES trajectories(id),
-    teacher TEXT NOT NULL,
-    score REAL CHECK (score IS NULL OR (score >= 0.0 AND score <= 10.0)),
-    timestamp REAL NOT NULL
-);
-CREATE INDEX score_events_by_trajectory ON score_events (trajectory_id, seq);
-"""
-
-# The latest event of each trajectory that has one.
-_LATEST = """
-SELECT e.trajectory_id, e.teacher, e.score FROM score_events e
-WHERE e.seq = (SELECT MAX(seq) FROM score_events WHERE trajectory_id = e.trajectory_id)
-"""
-
-
-class Trajectory(NamedTuple):
-    """One stored trajectory of T steps."""
-
-    id: int
-    states: np.ndarray  # (T, obs_dim) float32
-    actions: np.ndarray  # (T, act_dim) float32
-    episode_index: int | None
-    metadata: dict[str, Any]
-
-
-class ScoreEvent(NamedTuple):
-    """One answer of a teacher about one trajectory."""
-
-    seq: int  # order of all events in this buffer, increasing
-    trajectory_id: int
-    teacher: str
-    score: float | None  # 0-10, None for a skip
-    timestamp: float  # seconds since the Unix epoch
-
-
-class ScoredSet(NamedTuple):
-    """The trajectories whose current answer is a score (skipped and unscored left out)."""
-
-    ids: np.ndarray  # (N,) int64 trajectory ids, increasing
-    states: list[np.ndarray]  # N arrays (T_n, obs_dim) float32
-    actions: list[np.ndarray]  # N arrays (T_n, act_dim) float32
-    scores: np.ndarray  # (N,) float64, current score on 0-10
-    teachers: list[str]  # N names, the teacher who gave each current score
-
-    def __len__(self) -> int:
-        return int(self.ids.shape[0])
-
-
-def _as_steps(array: np.ndarray, name: str) -> np.ndarray:
-    out = np.ascontiguousarray(array, dtype=np.float32)
-    if out.ndim != 2 or out.shape[0] < 1:
-        raise ValueError(f"{name} must have shape (T, dim) with T >= 1, got {out.shape}")
-    if not np.all(np.isfinite(out)):
-        raise ValueError(f"{name} must be finite; it holds NaN or inf")
-    return out
-
-
-def _decode(blob: bytes, dtype: str, shape: str) -> np.ndarray:
-    return np.frombuffer(blob, dtype=np.dtype(dtype)).reshape(json.loads(shape)).copy()
-
+__all__ = ["ScoredSet", "ScoreEvent", "ScoringBuffer", "Trajectory"]
 
 class ScoringBuffer:
     """The scoring buffer D in one SQLite file; a new file is created, an existing one reopened.
@@ -126,7 +54,7 @@ class ScoringBuffer:
             self._conn.execute("PRAGMA busy_timeout=5000")
             if not tables:  # a new file, or one left empty by a run killed while creating it
                 with self._transaction():
-                    for statement in _SCHEMA.split(";"):
+                    for statement in SCHEMA.split(";"):
                         if statement.strip():
                             self._conn.execute(statement)
                     self._conn.executemany(
@@ -187,8 +115,8 @@ class ScoringBuffer:
         JSON-serialisable dict. episode_index: the training loop's episode number, unique in
         the buffer, so a resumed run can tell which episodes were already asked about.
         """
-        states = _as_steps(states, "states")
-        actions = _as_steps(actions, "actions")
+        states = as_steps(states, "states")
+        actions = as_steps(actions, "actions")
         if states.shape[0] != actions.shape[0]:
             raise ValueError(
                 f"states have {states.shape[0]} steps but actions {actions.shape[0]}; "
@@ -246,8 +174,8 @@ class ScoringBuffer:
             raise self._unknown(traj_id)
         return Trajectory(
             id=row[0],
-            states=_decode(row[1], row[2], row[3]),
-            actions=_decode(row[4], row[5], row[6]),
+            states=decode(row[1], row[2], row[3]),
+            actions=decode(row[4], row[5], row[6]),
             episode_index=row[7],
             metadata=json.loads(row[8]),
         )
@@ -341,14 +269,14 @@ class ScoringBuffer:
         """Every trajectory whose current answer is a score, by increasing id."""
         rows = self._conn.execute(
             "SELECT t.id, t.states, t.states_dtype, t.states_shape, t.actions, t.actions_dtype, "
-            f"t.actions_shape, latest.score, latest.teacher FROM ({_LATEST}) latest "
+            f"t.actions_shape, latest.score, latest.teacher FROM ({LATEST}) latest "
             "JOIN trajectories t ON t.id = latest.trajectory_id "
             "WHERE latest.score IS NOT NULL ORDER BY t.id"
         ).fetchall()
         return ScoredSet(
             ids=np.asarray([r[0] for r in rows], dtype=np.int64),
-            states=[_decode(r[1], r[2], r[3]) for r in rows],
-            actions=[_decode(r[4], r[5], r[6]) for r in rows],
+            states=[decode(r[1], r[2], r[3]) for r in rows],
+            actions=[decode(r[4], r[5], r[6]) for r in rows],
             scores=np.asarray([r[7] for r in rows], dtype=np.float64),
             teachers=[r[8] for r in rows],
         )

@@ -12,9 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import kendalltau
 
-from custom_behaviors.noisy_teacher import SCORE_STEP
+from custom_behaviors.teacher_models import SCORE_STEP
+from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
 from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
 from custom_behaviors.teacher import SCORE_MAX, SCORE_MIN
@@ -46,7 +46,7 @@ class SyntheticProblem:
 
     def fidelity(self, model: RewardModel) -> float:
         """Kendall tau between the model's and the true returns of the held-out trajectories."""
-        return float(kendalltau(model.predict_returns(self.test), self.test_returns).statistic)
+        return kendall_tau_b(model.predict_returns(self.test), self.test_returns)
 
 
 def make_problem(num_train: int = 100, num_test: int = 200, seed: int = 0) -> SyntheticProblem:

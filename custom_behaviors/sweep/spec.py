@@ -77,7 +77,8 @@ def setting_name(point: dict[str, Any]) -> str:
 
 
 def _slug(value: Any) -> str:
-    return str(value).replace("/", "_").replace(":", "_").replace(" ", "_")
+    text = str(value) or "none"  # teacher_noise = "": a teacher without imperfections
+    return text.replace("/", "_").replace(":", "_").replace(" ", "_")
 
 
 def load_spec(path: Path) -> SweepSpec:

@@ -40,7 +40,8 @@ def algorithm_class(name: str) -> type[OffPolicyAlgorithm]:
 
 def make_agent(config: TrainConfig, env: gym.Env | object) -> OffPolicyAlgorithm:
     """A fresh agent with the paper's settings (gamma 0.99, tau 0.005, lr 3e-4, batch 256, 256x256)."""
-    # Fused Adam: ~1.4x the updates per second of SB3's default Adam on these CPUs (measured).
+    # Fused Adam: ~10% more env steps per second than SB3's default Adam here (measured on
+    # Pendulum, 2 cores; DESIGN.md's speed facts).
     policy_kwargs = {"net_arch": [config.net_width, config.net_width], "optimizer_kwargs": {"fused": True}}
     kwargs = dict(
         learning_rate=config.learning_rate, buffer_size=config.buffer_size, batch_size=config.batch_size,

@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.teacher_models import parse_imperfections
 from custom_behaviors.reward_learning.labels import LABEL_MODES
 from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS
 from custom_behaviors.reward_learning.query_selection import QUERY_SELECTIONS
@@ -24,8 +25,12 @@ class TrainConfig:
     """Everything a run depends on; written resolved to RUN/config.json."""
 
     teacher: str = _setting("side_press", "teacher: a registered name, package.module:Class or path/file.py:Class")
+    task: str = _setting("push_button", "task: a registered name, package.module:Class or path/file.py:Class")
+    robot: str = _setting("panda", "robot: a registered name, package.module:Class or path/file.py:Class")
     seed: int = _setting(0, "seed for the agent, the env, the reward model and query choice")
-    total_steps: int = _setting(100_000, "env steps to train for")
+    total_steps: int = _setting(100_000, "env steps to train for at most")
+    stop_style_success: float = _setting(0.9, "stop once style success (the teacher's `satisfied`; task success for a teacher without one) reaches this at --stop-evaluations evaluations in a row (0: train all --total-steps)")
+    stop_evaluations: int = _setting(2, "evaluations in a row that must reach --stop-style-success")
     max_scores: int = _setting(300, "budget of scores: scoring stops once this many were given")
     reward: str = _setting("learned", "reward the agent learns on: learned from scores, the teacher's true per-step intent, or the env's sparse success", REWARDS)
     algorithm: str = _setting("sac", "off-policy algorithm (tqc needs sb3-contrib)", ALGORITHMS)
@@ -44,7 +49,7 @@ class TrainConfig:
     label_mode: str = _setting("adaptive", "labels from score pairs", LABEL_MODES)
     pair_sampling: str = _setting("priority", "how pairs are drawn from scored trajectories", PAIR_SAMPLINGS)
     query_selection: str = _setting("kmeans", "how trajectories to score are chosen", QUERY_SELECTIONS)
-    teacher_noise: float = _setting(0.0, "variance sigma^2 of gaussian noise on the teacher's scores (0: none)")
+    teacher_noise: str = _setting("", "imperfections of the teacher's scores, left to right: gauss:S2 (noise of variance S2; a bare 0.8 means gauss:0.8), integer, mistake:E, myopic:G, skip:P; e.g. gauss:0.4,integer ('': none)")
     gamma: float = _setting(0.99, "discount")
     tau: float = _setting(0.005, "target network soft update rate")
     learning_rate: float = _setting(3e-4, "agent learning rate")
@@ -64,7 +69,7 @@ class TrainConfig:
             value = getattr(self, entry.name)
             if choices and value not in choices:
                 raise UserError(f"--{entry.name.replace('_', '-')} {value!r}: expected one of {', '.join(choices)}")
-        positive = ("total_steps", "stage1_scores", "stage1_every", "stage2_scores", "stage2_every",
+        positive = ("total_steps", "stop_evaluations", "stage1_scores", "stage1_every", "stage2_scores", "stage2_every",
                     "eval_every", "eval_episodes", "checkpoint_every", "batch_size", "net_width",
                     "buffer_size", "threads")
         for name in positive:
@@ -73,10 +78,12 @@ class TrainConfig:
         for name in ("max_scores", "warmup_steps", "reward_updates", "record_every", "record_episodes"):
             if getattr(self, name) < 0:
                 raise UserError(f"--{name.replace('_', '-')} {getattr(self, name)}: expected 0 or more")
+        if not 0.0 <= self.stop_style_success <= 1.0:
+            raise UserError(f"--stop-style-success {self.stop_style_success}: expected a fraction in 0-1 (0: never stop early)")
         if not 0.0 <= self.stage2_switch <= 10.0:
             raise UserError(f"--stage2-switch {self.stage2_switch}: expected a score in 0-10")
-        if self.teacher_noise < 0:
-            raise UserError(f"--teacher-noise {self.teacher_noise}: expected a variance >= 0")
+        # One spelling for one chain ("0.8" and 0.8 are "gauss:0.8"), refused here if malformed.
+        self.teacher_noise = ",".join(str(step) for step in parse_imperfections(self.teacher_noise))
         if not 0.0 < self.gamma <= 1.0 or not 0.0 < self.tau <= 1.0 or self.learning_rate <= 0:
             raise UserError("--gamma and --tau must be in (0, 1], --learning-rate > 0")
 
@@ -89,6 +96,7 @@ class TrainConfig:
         unknown = set(values) - known
         if unknown:
             raise UserError(f"unknown settings {sorted(unknown)} in the run's config")
-        # Runs written before reward scaling existed trained on r_theta as it is: keep them so.
-        return cls(**{"reward_scaling": "none", **values})
+        # Settings that came later, as the runs written before them behaved: r_theta as it is,
+        # and the whole step budget.
+        return cls(**{"reward_scaling": "none", "stop_style_success": 0.0, **values})
 

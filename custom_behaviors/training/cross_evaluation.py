@@ -6,11 +6,12 @@ from pathlib import Path
 from typing import Sequence
 
 from custom_behaviors import registry
-from custom_behaviors.env import PushButtonEnv
+from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.errors import UserError
 from custom_behaviors.teacher import load_teacher
 from custom_behaviors.training import run_directory as layout
 from custom_behaviors.training.agents import load_agent
+from custom_behaviors.training.checkpoint import AGENT_FILE
 from custom_behaviors.training.evaluation import judge, run_policy
 from custom_behaviors.training.run_directory import RunDirectory
 from custom_behaviors.training.summary import format_table
@@ -23,7 +24,6 @@ def evaluate_runs(run_paths: Sequence[Path], teacher_specs: Sequence[str] | None
         raise UserError(f"--episodes {episodes}: expected a positive number")
     specs = list(teacher_specs) if teacher_specs else list(registry.registered("teachers"))
     teachers = [load_teacher(spec) for spec in specs]
-    env = PushButtonEnv()
     rows, matrix = [], []
     for path in run_paths:
         run = RunDirectory.open(path)
@@ -33,15 +33,16 @@ def evaluate_runs(run_paths: Sequence[Path], teacher_specs: Sequence[str] | None
             checkpoint = run.latest_checkpoint()
             if checkpoint is None:
                 raise UserError(f"{run.path} has no trained agent yet ({layout.FINAL_MODEL} or a checkpoint)")
-            model_path = checkpoint / "agent.zip"
+            model_path = checkpoint / AGENT_FILE
         agent = load_agent(config, model_path, env=None)
+        env = RobotTaskEnv(robot=config.robot, task=config.task)  # the run's own robot and task
         records = run_policy(env, lambda obs: agent.predict(obs, deterministic=True)[0], episodes)
+        env.close()
         judged = [judge(records, teacher) for teacher in teachers]
         for metrics in judged:
             rows.append((run.path.name, config.teacher, metrics.teacher, f"{metrics.success:.0%}",
                          f"{metrics.style_success:.0%}", metrics.teacher_score))
         matrix.append((f"{run.path.name} ({config.teacher})", *[f"{m.style_success:.0%}" for m in judged]))
-    env.close()
     table = format_table(("run", "trained on", "judged by", "success", "style success", "teacher score"), rows)
     cross = format_table(("style success: run \\ teacher", *[t.name for t in teachers]), matrix)
     return f"{table}\n\ncross-teacher matrix ({episodes} episodes each)\n{cross}"

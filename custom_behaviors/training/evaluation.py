@@ -11,9 +11,9 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from custom_behaviors.env import PushButtonEnv
+from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.teacher import Teacher
+from custom_behaviors.teacher import Teacher, ask_score
 
 EVAL_SEED_BASE = 1_000_000  # evaluation layouts never coincide with training resets
 
@@ -28,7 +28,7 @@ class TeacherMetrics:
     teacher_score: float  # mean score, 0-10 (NaN if the teacher skipped every episode)
 
 
-def run_policy(env: PushButtonEnv, policy: Policy, episodes: int, seed_base: int = EVAL_SEED_BASE) -> list[EpisodeRecord]:
+def run_policy(env: RobotTaskEnv, policy: Policy, episodes: int, seed_base: int = EVAL_SEED_BASE) -> list[EpisodeRecord]:
     """`episodes` full episodes on fixed layouts (seed_base + i), the same for every policy."""
     records = []
     for index in range(episodes):
@@ -46,7 +46,7 @@ def run_policy(env: PushButtonEnv, policy: Policy, episodes: int, seed_base: int
 
 
 def judge(episodes: Sequence[EpisodeRecord], teacher: Teacher) -> TeacherMetrics:
-    scores = [teacher.score(episode) for episode in episodes]
+    scores = [ask_score(teacher, episode, f"evaluation episode {i}") for i, episode in enumerate(episodes)]
     given = [score for score in scores if score is not None]
     return TeacherMetrics(
         teacher=teacher.name,

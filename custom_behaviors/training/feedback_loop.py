@@ -9,13 +9,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.stats import kendalltau
 
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.reward_learning.query_selection import select_queries
+from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.reward_learning.reward_model import RewardModel
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
-from custom_behaviors.teacher import Teacher, validate_score
+from custom_behaviors.teacher import Teacher, TeacherFailed, ask_score
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.rewards import LearnedReward, intent_source
 from custom_behaviors.training.schedule import ScoringSchedule
@@ -55,13 +55,20 @@ class FeedbackLoop:
     def scores_used(self) -> int:
         return self.buffer.num_scores_given
 
-    def _actions(self, record: EpisodeRecord) -> np.ndarray | None:
-        return record.actions if self.model.config.input == "state_action" else None
-
     def learned_return(self, record: EpisodeRecord) -> float:
         if not self.learned.trained:
             return 0.0
-        return float(self.model.predict_rewards(record.observations, self._actions(record)).sum())
+        return float(self.model.predict_rewards(record.observations, record.actions).sum())
+
+    def state_dict(self) -> dict[str, Any]:
+        """The loop's own progress for a checkpoint: scores live in SQLite, r_theta in its file."""
+        return {"episode_index": self.episode_index, "rng": self.rng.bit_generator.state,
+                "schedule": self.schedule.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.episode_index = int(state["episode_index"])
+        self.rng.bit_generator.state = state["rng"]
+        self.schedule.load_state_dict(state["schedule"])
 
     def on_episode(self, record: EpisodeRecord) -> tuple[dict[str, Any], dict[str, Any] | None]:
         """Take one finished episode. Returns its metrics, and a scoring round's if one ran."""
@@ -89,10 +96,18 @@ class FeedbackLoop:
         given: list[float] = []
         for pick in picks:
             index, record = pool[int(pick)]
-            score = validate_score(self.teacher.name, self.teacher.score(record))
+            try:
+                score = ask_score(self.teacher, record, f"episode {index}")
+            except TeacherFailed as failure:
+                raise TeacherFailed(
+                    f"{failure}. Every score given before it is saved ({self.scores_used} in "
+                    f"{self.buffer.path}); fix the teacher, then "
+                    f"`custom-behaviors train --resume {self.buffer.path.parent}`"
+                ) from failure.__cause__
             trajectory = self.buffer.add_trajectory(
                 record.observations, record.actions, {"success": record.success}, episode_index=index
             )
+            # The buffer validates the score (the one place that does) and commits it at once.
             self.buffer.record_score(trajectory, score, self.teacher.name)
             if score is not None:
                 given.append(score)
@@ -114,16 +129,11 @@ class FeedbackLoop:
         if self.fidelity_judge is None or not self.learned.trained or len(pool) < 3:
             return None
         scores = [self.fidelity_judge.score(record) for record in pool]
-        tau = kendalltau(returns, np.asarray(scores, dtype=np.float64)).statistic
-        return float(tau)
+        return kendall_tau_b(returns, scores)
 
     def update_reward_model(self) -> dict[str, float]:
         """Train r_theta on every current score; no-op with fewer than two."""
         scored = self.buffer.scored()
         if len(scored) < 2 or self.config.reward_updates == 0:
             return {}
-        result = self.model.update(scored, self.config.reward_updates, self.rng)
-        self.learned.trained = True
-        metrics = {f"reward_{key}": value for key, value in result.items()}
-        metrics.update(self.learned.refit_scaling(scored.states, scored.actions))
-        return metrics
+        return self.learned.update(scored, self.config.reward_updates, self.rng)

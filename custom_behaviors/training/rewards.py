@@ -12,8 +12,9 @@ import numpy as np
 
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
-from custom_behaviors.noisy_teacher import without_noise
+from custom_behaviors.teacher_models import without_noise
 from custom_behaviors.reward_learning.reward_model import RewardModel
+from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
 from custom_behaviors.teacher import ScriptedTeacher, Teacher
 
 
@@ -35,7 +36,7 @@ class LearnedReward:
     """r_theta on the reached state, as the agent gets it; 0 until the model's first update.
 
     With scaling "standardize" the agent gets (r_theta - mean) / std, the statistics taken
-    over every step of the scored trajectories at each reward update (`refit_scaling`).
+    over every step of the scored trajectories at each reward update (`update`).
     Smoothed labels shrink r_theta's spread several times over (their targets cap how far
     apart two returns may be), and SAC's entropy bonus weighs against the reward's scale, so
     without it the label mode would also change how greedy the agent is.
@@ -49,23 +50,34 @@ class LearnedReward:
         self.trained = False
         self.offset, self.scale = 0.0, 1.0
 
-    def refit_scaling(self, states: Sequence[np.ndarray], actions: Sequence[np.ndarray]) -> dict[str, float]:
-        """Take the mean and std of r_theta over these trajectories' steps (for "standardize")."""
+    def update(self, scored: ScoredSet, steps: int, rng: np.random.Generator) -> dict[str, float]:
+        """Train r_theta on the scored set, then refit the agent's scaling to it; the reward is
+        live (non-zero) from here on. Returns the model's and the scaling's metrics."""
+        metrics = {f"reward_{key}": value for key, value in self.model.update(scored, steps, rng).items()}
+        self.trained = True
+        metrics.update(self._refit_scaling(scored.states, scored.actions))
+        return metrics
+
+    def _refit_scaling(self, states: Sequence[np.ndarray], actions: Sequence[np.ndarray]) -> dict[str, float]:
         if self.scaling == "none":
             return {}
-        uses_actions = self.model.config.input == "state_action"
-        rewards = self.model.predict_rewards(
-            np.concatenate(states), np.concatenate(actions) if uses_actions else None
-        ).astype(np.float64)
+        rewards = self.model.predict_rewards(np.concatenate(states), np.concatenate(actions)).astype(np.float64)
         # A floor on the std: a model that rates every step alike must not be blown up to noise.
         self.offset, self.scale = float(rewards.mean()), max(float(rewards.std()), 1e-3)
         return {"reward_offset": self.offset, "reward_scale": self.scale}
 
-    def predict_rewards(self, states: np.ndarray, actions: np.ndarray | None) -> np.ndarray:
-        """The agent's reward for N transitions, (N,) float32; actions are used by a state_action model."""
-        uses_actions = self.model.config.input == "state_action"
-        raw = self.model.predict_rewards(states, actions if uses_actions else None)
+    def predict_rewards(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """The agent's reward for N transitions, (N,) float32 (a state-only model ignores actions)."""
+        raw = self.model.predict_rewards(states, actions)
         return ((raw - self.offset) / self.scale).astype(np.float32)
+
+    def state_dict(self) -> dict[str, Any]:
+        """The scaling and whether the reward is live; the weights are saved by the model itself."""
+        return {"trained": self.trained, "offset": self.offset, "scale": self.scale}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.trained = bool(state["trained"])
+        self.offset, self.scale = float(state["offset"]), float(state["scale"])
 
     def __call__(self, next_observation: np.ndarray, action: np.ndarray, info: Mapping[str, Any], env_reward: float) -> float:
         if not self.trained:

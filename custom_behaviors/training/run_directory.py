@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.training.checkpoint import STATE_FILE, read_state
 from custom_behaviors.training.config import TrainConfig
 
 CONFIG, METRICS, SCORES = "config.json", "metrics.jsonl", "scores.sqlite"
@@ -68,14 +69,21 @@ class RunDirectory:
         Raises UserError for a budget below what the run has already used.
         """
         config = self.config()
-        state_file = self.latest_checkpoint()
-        steps_done = json.loads((state_file / "state.json").read_text())["env_steps"] if state_file else 0
+        checkpoint = self.latest_checkpoint()
+        steps_done = read_state(checkpoint).env_steps if checkpoint else 0
         if total_steps is not None and total_steps <= steps_done:
             raise UserError(
                 f"--total-steps {total_steps} does not extend the run: it has trained {steps_done} "
                 f"env steps (of {config.total_steps}); give more than {steps_done}"
             )
-        changes = {k: v for k, v in (("total_steps", total_steps), ("max_scores", max_scores)) if v is not None}
+        changes: dict[str, Any] = {
+            k: v for k, v in (("total_steps", total_steps), ("max_scores", max_scores)) if v is not None
+        }
+        finished = self.finished()
+        if total_steps is not None and finished and finished.get("stopped") == "satisfied":
+            # The run stopped because its teacher was satisfied; asked for more, it trains to the
+            # new budget instead of stopping again at the next two evaluations.
+            changes["stop_style_success"] = 0.0
         extended = TrainConfig.from_dict({**config.to_dict(), **changes})
         _write_json_atomically(self.path / CONFIG, extended.to_dict())
         self.log("extended", env_steps=steps_done, **changes)
@@ -113,6 +121,11 @@ class RunDirectory:
                 rows.append(row)
         return rows
 
+    def finished(self) -> dict[str, Any] | None:
+        """The run's closing summary, if it finished and was not extended since; else None."""
+        ends = [row for row in self.metrics() if row.get("kind") in ("summary", "extended")]
+        return ends[-1] if ends and ends[-1]["kind"] == "summary" else None
+
     def new_checkpoint_folder(self) -> Path:
         partial = self.path / f"{CHECKPOINT}.partial"
         shutil.rmtree(partial, ignore_errors=True)
@@ -130,7 +143,7 @@ class RunDirectory:
 
     def latest_checkpoint(self) -> Path | None:
         for candidate in (self.checkpoint, self.path / f"{CHECKPOINT}.old"):
-            if (candidate / "state.json").is_file():
+            if (candidate / STATE_FILE).is_file():
                 return candidate
         return None
 

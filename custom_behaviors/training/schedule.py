@@ -10,6 +10,7 @@ drive it as well as a script.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass
@@ -40,3 +41,11 @@ class ScoringSchedule:
         """Move to stage 2 once a round's mean score reaches the switch."""
         if self.stage == 1 and scores and sum(scores) / len(scores) >= self.stage2_switch:
             self.stage = 2
+
+    def state_dict(self) -> dict[str, Any]:
+        """What a checkpoint keeps; the stage sizes come back from the run's config."""
+        return {"stage": self.stage, "episodes_since_round": self.episodes_since_round}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.stage = int(state["stage"])
+        self.episodes_since_round = int(state["episodes_since_round"])

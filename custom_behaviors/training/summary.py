@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
+
+if TYPE_CHECKING:
+    from custom_behaviors.training.config import TrainConfig
 
 
 def format_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
@@ -27,3 +30,14 @@ def summary_table(summaries: Sequence[dict[str, Any]]) -> str:
         for s in summaries
     ]
     return format_table(header, rows)
+
+
+def stop_line(summary: dict[str, Any], config: "TrainConfig") -> str:
+    """Why the run ended, in one line under the table."""
+    steps = summary["env_steps"]
+    if summary.get("stopped") == "satisfied":
+        return (
+            f"stopped at {steps} env steps: style success >= {config.stop_style_success:.0%} at "
+            f"{config.stop_evaluations} evaluations in a row (--full-budget trains all --total-steps)"
+        )
+    return f"stopped at {steps} env steps: the step budget (--total-steps {config.total_steps})"

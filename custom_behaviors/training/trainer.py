@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -14,13 +13,16 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 from tqdm import tqdm
 
-from custom_behaviors.env import PushButtonEnv
+from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.noisy_teacher import NoisyTeacher, without_noise
+from custom_behaviors.teacher_models import ImperfectTeacher, make_imperfect, without_noise
 from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
-from custom_behaviors.teacher import Teacher, load_teacher
+from custom_behaviors.teacher import Teacher, TeacherFailed, load_teacher
 from custom_behaviors.training import run_directory as layout
+from custom_behaviors.training.checkpoint import (
+    AGENT_FILE, REPLAY_BUFFER_FILE, REWARD_MODEL_FILE, STATE_FILE, CheckpointState, read_state,
+)
 from custom_behaviors.training.agents import load_agent, make_agent, relabel_replay_buffer
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.evaluation import TeacherMetrics, judge, run_policy
@@ -28,13 +30,11 @@ from custom_behaviors.training.feedback_env import FeedbackEnv
 from custom_behaviors.training.feedback_loop import FeedbackLoop
 from custom_behaviors.training.rewards import LearnedReward, SparseReward, StepReward, TrueReward, intent_source
 from custom_behaviors.training.run_directory import RunDirectory
+from custom_behaviors.training.run_lock import RunLock
 
 
 def make_teacher(config: TrainConfig) -> Teacher:
-    teacher = load_teacher(config.teacher)
-    if config.teacher_noise > 0:
-        teacher = NoisyTeacher(teacher, config.teacher_noise, seed=config.seed)
-    return teacher
+    return make_imperfect(load_teacher(config.teacher), config.teacher_noise, seed=config.seed)
 
 
 class TrainingCallback(BaseCallback):
@@ -46,10 +46,17 @@ class TrainingCallback(BaseCallback):
         self._scoring: dict | None = None
 
     def _on_step(self) -> bool:
+        """Returns False to end training: SB3's way for a callback to stop `learn`."""
         trainer = self.trainer
         steps = self.num_timesteps
         for record in trainer.wrapper.pop_finished():
-            episode, scoring = trainer.loop.on_episode(record)
+            try:
+                episode, scoring = trainer.loop.on_episode(record)
+            except TeacherFailed:
+                # Every score given so far is in SQLite; keep the agent's steps too, so that
+                # `--resume` with the teacher fixed loses nothing.
+                trainer.checkpoint(steps)
+                raise
             trainer.run.log("episode", env_steps=steps, **episode)
             if scoring is not None:
                 self._scoring = {"env_steps": steps, **scoring}
@@ -58,11 +65,15 @@ class TrainingCallback(BaseCallback):
         if steps % trainer.config.checkpoint_every == 0:
             trainer.checkpoint(steps)
         trainer.progress_update(steps)
-        return True
+        return not trainer.satisfied
 
     def _on_rollout_end(self) -> None:
         # SB3 stores a step's transition after `_on_step`: relabel here, once it is in the buffer
         # and before the next gradient step, so no transition keeps a reward from the old model.
+        self.flush_scoring()
+
+    def flush_scoring(self) -> None:
+        """Relabel and log a scoring round; also called after `learn` stops (no rollout end then)."""
         if self._scoring is None:
             return
         trainer = self.trainer
@@ -77,12 +88,13 @@ class Trainer:
     def __init__(self, config: TrainConfig, run: RunDirectory, show_progress: bool = True) -> None:
         torch.set_num_threads(config.threads)
         self.config, self.run = config, run
+        self.lock = RunLock.acquire(run.path)  # a second process on this run is refused here
         self.teacher = make_teacher(config)
         # Evaluation judges by the teacher without noise: its figures are facts about the policy,
         # and it must not draw from the noise generator that the training scores come from.
         self.judge_teacher = without_noise(self.teacher)
-        self.env = PushButtonEnv()
-        self.eval_env = PushButtonEnv()
+        self.env = RobotTaskEnv(robot=config.robot, task=config.task)
+        self.eval_env = RobotTaskEnv(robot=config.robot, task=config.task)
         obs_dim = self.env.observation_space.shape[0]
         act_dim = self.env.action_space.shape[0]
         self.buffer = ScoringBuffer(run.scores_path)
@@ -99,6 +111,7 @@ class Trainer:
         self.elapsed_before = 0.0
         self.last_eval: dict[str, Any] = {}
         self.evaluations = 0
+        self.satisfied_streak = 0  # evaluations in a row at or above config.stop_style_success
         self.bar: tqdm | None = None
         # Called with each evaluation's metrics as it is logged (a sweep reports them to Tune).
         self.evaluation_listeners: list[Callable[[dict[str, Any]], None]] = []
@@ -127,20 +140,18 @@ class Trainer:
         return trainer
 
     def _restore(self, checkpoint: Path) -> None:
-        state = json.loads((checkpoint / "state.json").read_text())
-        self.agent = load_agent(self.config, checkpoint / "agent.zip", self.vec_env)
-        self.agent.load_replay_buffer(checkpoint / "replay_buffer.pkl")
-        self.learned.model = RewardModel.load(checkpoint / "reward_model.pt")
-        self.learned.trained = state["reward_trained"]
-        self.learned.offset, self.learned.scale = state.get("reward_offset", 0.0), state.get("reward_scale", 1.0)
-        self.loop.schedule.stage = state["stage"]
-        self.loop.schedule.episodes_since_round = state["episodes_since_round"]
-        self.loop.episode_index = self._next_unused_episode(state["episode_index"])
-        self.elapsed_before = state["wall_seconds"]
-        self.evaluations = state["evaluations"]
-        self.loop.rng.bit_generator.state = state["rng"]
-        if isinstance(self.teacher, NoisyTeacher) and "noise_rng" in state:  # older checkpoints lack it
-            self.teacher.rng_state = state["noise_rng"]
+        state = read_state(checkpoint)
+        self.agent = load_agent(self.config, checkpoint / AGENT_FILE, self.vec_env)
+        self.agent.load_replay_buffer(checkpoint / REPLAY_BUFFER_FILE)
+        self.learned.model = RewardModel.load(checkpoint / REWARD_MODEL_FILE)
+        self.learned.load_state_dict(state.reward)
+        self.loop.load_state_dict(state.loop)
+        self.loop.episode_index = self._next_unused_episode(self.loop.episode_index)
+        if isinstance(self.teacher, ImperfectTeacher) and state.teacher is not None:  # older ones lack it
+            self.teacher.load_state_dict(state.teacher)
+        self.elapsed_before = state.wall_seconds
+        self.evaluations = state.evaluations
+        self.satisfied_streak = state.satisfied_streak
 
     def _next_unused_episode(self, index: int) -> int:
         # Episodes scored after the checkpoint keep their numbers: new ones start past them.
@@ -149,17 +160,16 @@ class Trainer:
 
     def checkpoint(self, steps: int) -> None:
         folder = self.run.new_checkpoint_folder()
-        self.agent.save(folder / "agent.zip")
-        self.agent.save_replay_buffer(folder / "replay_buffer.pkl")
-        self.learned.model.save(folder / "reward_model.pt")
-        layout.write_json(folder / "state.json", {
-            "env_steps": steps, "episode_index": self.loop.episode_index, "stage": self.loop.schedule.stage,
-            "episodes_since_round": self.loop.schedule.episodes_since_round,
-            "reward_trained": self.learned.trained, "reward_offset": self.learned.offset,
-            "reward_scale": self.learned.scale, "wall_seconds": self.wall_seconds,
-            "evaluations": self.evaluations, "rng": self.loop.rng.bit_generator.state,
-            **({"noise_rng": self.teacher.rng_state} if isinstance(self.teacher, NoisyTeacher) else {}),
-        })
+        self.agent.save(folder / AGENT_FILE)
+        self.agent.save_replay_buffer(folder / REPLAY_BUFFER_FILE)
+        self.learned.model.save(folder / REWARD_MODEL_FILE)
+        state = CheckpointState(
+            env_steps=steps, wall_seconds=self.wall_seconds, evaluations=self.evaluations,
+            satisfied_streak=self.satisfied_streak, loop=self.loop.state_dict(),
+            reward=self.learned.state_dict(),
+            teacher=self.teacher.state_dict() if isinstance(self.teacher, ImperfectTeacher) else None,
+        )
+        layout.write_json(folder / STATE_FILE, state.to_json())
         self.run.commit_checkpoint(folder)
 
     # Evaluation
@@ -177,6 +187,8 @@ class Trainer:
         self.last_eval = {"env_steps": steps, "scores_used": self.loop.scores_used,
                           "wall_seconds": round(self.wall_seconds, 1), **asdict(metrics)}
         self.run.log("eval", **self.last_eval)
+        met = self.config.stop_style_success > 0 and metrics.style_success >= self.config.stop_style_success
+        self.satisfied_streak = self.satisfied_streak + 1 if met else 0
         for listener in self.evaluation_listeners:
             listener(self.last_eval)
         if self.config.record_every and self.evaluations % self.config.record_every == 0:
@@ -188,21 +200,21 @@ class Trainer:
         scripted = intent_source(self.teacher)
         if scripted is None:
             return  # a teacher with no per-step intent has nothing to set beside the learned reward
-        from custom_behaviors.recording import EpisodeTrace, record_episodes
+        from custom_behaviors.recording import record_episodes, traces_for_episodes  # loads rerun
 
-        model = self.learned.model
-        traces = [
-            EpisodeTrace(
-                label=f"eval {steps} steps / episode {index}", teacher=scripted.name, episode=episode,
-                learned_reward=model.predict_rewards(episode.observations, episode.actions if model.config.input == "state_action" else None),
-                intent=scripted.intent(episode),
-            )
-            for index, episode in enumerate(episodes)
-        ]
-        self.run.recordings.mkdir(exist_ok=True)
+        model = self.learned.model  # raw r_theta, not the agent's standardized reward
+        traces = traces_for_episodes(
+            episodes, scripted, lambda episode: model.predict_rewards(episode.observations, episode.actions),
+            label_prefix=f"eval {steps} steps",
+        )
         record_episodes(self.run.recordings / f"eval_{steps:09d}.rrd", traces,
                         self.env.robot.urdf_path(), self.env.robot.joint_names,
                         task_shapes=self.env.task.scene_shapes())
+
+    @property
+    def satisfied(self) -> bool:
+        """The teacher is satisfied: style success met the threshold at enough evaluations in a row."""
+        return self.config.stop_style_success > 0 and self.satisfied_streak >= self.config.stop_evaluations
 
     # Progress
 
@@ -226,9 +238,11 @@ class Trainer:
             self.bar = tqdm(total=self.config.total_steps, initial=self.agent.num_timesteps,
                             unit="step", desc=f"train {self.config.teacher}", dynamic_ncols=True)
         try:
-            if remaining > 0:
-                self.agent.learn(total_timesteps=remaining, callback=TrainingCallback(self),
+            if remaining > 0 and not self.satisfied:
+                callback = TrainingCallback(self)
+                self.agent.learn(total_timesteps=remaining, callback=callback,
                                  reset_num_timesteps=self.agent.num_timesteps == 0)
+                callback.flush_scoring()
             steps = self.agent.num_timesteps
             if not self.last_eval or self.last_eval["env_steps"] != steps:
                 self.evaluate(steps)
@@ -239,7 +253,8 @@ class Trainer:
             if self.bar is not None:
                 self.bar.close()
             self.close()
-        summary = {**self.last_eval, "teacher": self.teacher.name, "reward": self.config.reward}
+        summary = {**self.last_eval, "teacher": self.teacher.name, "reward": self.config.reward,
+                   "stopped": "satisfied" if self.satisfied else "step budget"}
         self.run.log("summary", **summary)
         return summary
 
@@ -247,3 +262,4 @@ class Trainer:
         self.buffer.close()
         self.env.close()
         self.eval_env.close()
+        self.lock.release()

@@ -1,0 +1,24 @@
+"""Checks of a new run's plugins, before its run directory is made.
+
+A refused command leaves nothing behind: an unknown teacher, task or robot, or a `--reward true`
+for a teacher with no per-step intent, is found here, not after config.json was written.
+"""
+
+from __future__ import annotations
+
+from custom_behaviors import registry
+from custom_behaviors.errors import UserError
+from custom_behaviors.teacher import ScriptedTeacher, load_teacher
+from custom_behaviors.training.config import TrainConfig
+
+
+def check_plugins(config: TrainConfig) -> None:
+    """Load the run's teacher (built: its constructor may refuse), task and robot classes; raise
+    UserError naming the bad one."""
+    teacher = load_teacher(config.teacher)
+    registry.load("tasks", config.task)
+    registry.load("robots", config.robot)
+    if config.reward == "true" and not isinstance(teacher, ScriptedTeacher):
+        raise UserError(
+            f"--reward true needs a scripted teacher with a per-step intent; {config.teacher!r} has none"
+        )

@@ -1,0 +1,102 @@
+"""Failures that lose nothing: a teacher that raises, and two processes on one run."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from custom_behaviors.cli import main
+from custom_behaviors.errors import UserError
+from custom_behaviors.training.run_lock import RunLock
+from tests.test_training import TINY
+
+FRAGILE = '''
+from custom_behaviors.teacher import Teacher
+
+CALLS = []
+
+
+class Fragile(Teacher):
+    name = "fragile"
+    description = "breaks on its third score"
+
+    def score(self, episode):
+        CALLS.append(1)
+        if BROKEN and len(CALLS) == 3:
+            raise ZeroDivisionError("division by zero in my teacher")
+        return float(len(CALLS) % 10)
+'''
+
+
+def _scores(run_dir: Path) -> list[float]:
+    with sqlite3.connect(run_dir / "scores.sqlite") as db:
+        return [row[0] for row in db.execute("SELECT score FROM score_events ORDER BY seq")]
+
+
+@pytest.mark.slow
+def test_a_raising_teacher_is_a_message_keeps_its_scores_and_resumes_once_fixed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    plugin = tmp_path / "fragile.py"
+    plugin.write_text("BROKEN = True\n" + FRAGILE)
+    run_dir = tmp_path / "run"
+    args = [*TINY]
+    args[args.index("--total-steps") + 1] = "2400"  # the first round at 1000, the next at 2000
+    args[args.index("--eval-every") + 1] = "2400"  # no evaluation scores before the first round
+    assert main(["train", "--teacher", f"{plugin}:Fragile", "--run-dir", str(run_dir), *args]) == 2
+    err = capsys.readouterr().err
+    assert "teacher 'fragile' raised while scoring episode" in err
+    assert "ZeroDivisionError: division by zero in my teacher" in err and "Traceback" not in err
+    assert _scores(run_dir) == [1.0, 2.0]  # both scores given before the failure are kept
+    assert (run_dir / "checkpoint" / "state.json").is_file()
+
+    plugin.write_text("BROKEN = False\n" + FRAGILE)
+    assert main(["train", "--resume", str(run_dir), "--quiet"]) == 0
+    scores = _scores(run_dir)
+    assert scores[:2] == [1.0, 2.0] and len(scores) > 2
+
+
+def test_a_second_process_on_a_run_is_refused_naming_the_holder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run_dir = tmp_path / "run"
+    assert main(["train", "--teacher", "side_press", "--run-dir", str(run_dir), "--total-steps", "1",
+                 "--warmup-steps", "1", "--eval-episodes", "1", "--record-every", "0", "--quiet"]) == 0
+    capsys.readouterr()
+    holder = RunLock.acquire(run_dir)
+    try:
+        assert main(["train", "--resume", str(run_dir), "--total-steps", "2", "--quiet"]) == 2
+        assert f"is in use by another training process (pid {os.getpid()})" in capsys.readouterr().err
+        with pytest.raises(UserError, match="in use"):
+            RunLock.acquire(run_dir)
+    finally:
+        holder.release()
+    RunLock.acquire(run_dir).release()  # free again once released
+
+
+def test_a_killed_holder_leaves_no_stuck_lock(tmp_path: Path) -> None:
+    code = (f"from custom_behaviors.training.run_lock import RunLock; import time; "
+            f"RunLock.acquire({str(tmp_path)!r}); print('held', flush=True); time.sleep(60)")
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert child.stdout.readline().strip() == "held"
+        with pytest.raises(UserError, match=f"pid {child.pid}"):
+            RunLock.acquire(tmp_path)
+    finally:
+        os.kill(child.pid, signal.SIGKILL)
+        child.wait()
+    deadline = time.time() + 5
+    while True:  # the kernel drops the flock with the process
+        try:
+            RunLock.acquire(tmp_path).release()
+            break
+        except UserError:
+            assert time.time() < deadline
+            time.sleep(0.05)

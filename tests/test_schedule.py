@@ -1,0 +1,56 @@
+"""The two-stage scoring schedule: round sizes, the stage switch, the budget, its saved state."""
+
+from __future__ import annotations
+
+from custom_behaviors.training.schedule import ScoringSchedule
+
+
+def _schedule(budget: int = 100) -> ScoringSchedule:
+    return ScoringSchedule(stage1_scores=5, stage1_every=10, stage2_scores=10, stage2_every=100,
+                           stage2_switch=2.5, budget=budget)
+
+
+def _rounds(schedule: ScoringSchedule, episodes: int, scores_given: int = 0) -> list[int]:
+    """The round sizes asked for over `episodes` episodes, with no scores given in between."""
+    return [k for k in (schedule.episode_finished(scores_given) for _ in range(episodes)) if k]
+
+
+def test_stage_1_asks_for_5_of_every_10_episodes() -> None:
+    schedule = _schedule()
+    asked = [schedule.episode_finished(0) for _ in range(30)]
+    assert [i for i, k in enumerate(asked) if k] == [9, 19, 29] and set(asked) == {0, 5}
+
+
+def test_a_round_below_the_switch_stays_in_stage_1_and_one_at_it_moves_to_stage_2_for_good() -> None:
+    schedule = _schedule()
+    schedule.round_scored([2.0, 3.0, 2.4])  # mean 2.47 < 2.5
+    assert schedule.stage == 1 and schedule.every == 10
+    schedule.round_scored([2.5, 2.5])
+    assert schedule.stage == 2 and schedule.every == 100
+    schedule.round_scored([0.0])  # a poor round later does not move it back
+    assert schedule.stage == 2
+    assert _rounds(schedule, 200) == [10, 10]
+
+
+def test_a_round_of_skips_only_does_not_switch() -> None:
+    schedule = _schedule()
+    schedule.round_scored([])
+    assert schedule.stage == 1
+
+
+def test_the_budget_caps_the_last_round_and_then_ends_scoring() -> None:
+    schedule = _schedule(budget=12)
+    assert _rounds(schedule, 10, scores_given=0) == [5]
+    assert _rounds(schedule, 10, scores_given=10) == [2]  # only 2 left of 12
+    assert _rounds(schedule, 50, scores_given=12) == []
+
+
+def test_state_dict_round_trip_resumes_mid_round() -> None:
+    schedule = _schedule()
+    for _ in range(7):
+        schedule.episode_finished(0)
+    schedule.round_scored([9.0])
+    restored = _schedule()
+    restored.load_state_dict(schedule.state_dict())
+    assert (restored.stage, restored.episodes_since_round) == (2, 7)
+    assert _rounds(restored, 93) == [10]
