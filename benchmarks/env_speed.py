@@ -1,6 +1,6 @@
 """Env steps per second with random actions, and resets per second, on one core.
 
-    python benchmarks/env_speed.py [--steps 5000]
+python benchmarks/env_speed.py [--steps 5000]
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
-from custom_behaviors.env import RobotTaskEnv  # noqa: E402
+from custom_behaviors.env import RobotTaskEnv
 
 
 def main() -> None:
@@ -35,8 +35,10 @@ def main() -> None:
     for seed in range(args.resets):
         env.reset(seed=seed)
     reset_rate = args.resets / (time.perf_counter() - start)
-    print(f"control period: {env.sim.control_period * 1000:.1f} ms ({env.sim.substeps} substeps of "
-          f"{env.sim.timestep * 1000:.2f} ms)")
+    print(
+        f"control period: {env.sim.control_period * 1000:.1f} ms ({env.sim.substeps} substeps of "
+        f"{env.sim.timestep * 1000:.2f} ms)"
+    )
     print(f"env steps/s (random actions, 1 core): {step_rate:,.0f}")
     print(f"physics steps/s inside env steps:     {step_rate * env.sim.substeps:,.0f}")
     print(f"resets/s:                             {reset_rate:,.0f}")

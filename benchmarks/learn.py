@@ -34,25 +34,52 @@ def _fidelity_before(rounds: list[dict], env_steps: int) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     add_train_settings(parser)
-    parser.add_argument("--run-dir", type=Path, help="keep the run here (default: a temporary folder)")
+    parser.add_argument(
+        "--run-dir", type=Path, help="keep the run here (default: a temporary folder)"
+    )
     args = parser.parse_args()
-    settings = {f.name: getattr(args, f.name) for f in fields(TrainConfig) if getattr(args, f.name) is not None}
+    settings = {
+        f.name: getattr(args, f.name)
+        for f in fields(TrainConfig)
+        if getattr(args, f.name) is not None
+    }
     config = TrainConfig(**{"record_every": 0, **settings})
     run_dir = args.run_dir or Path(tempfile.mkdtemp(prefix=f"learn-{config.teacher}-"))
     run = RunDirectory.create(run_dir, config)
     Trainer(config, run, show_progress=False).train()
     rounds = [r for r in run.metrics("scoring") if "reward_fidelity" in r]
     rows = [
-        (e["env_steps"], e["scores_used"], e["wall_seconds"], f"{e['success']:.0%}",
-         f"{e['style_success']:.0%}", f"{e['teacher_score']:.2f}", _fidelity_before(rounds, e["env_steps"]))
+        (
+            e["env_steps"],
+            e["scores_used"],
+            e["wall_seconds"],
+            f"{e['success']:.0%}",
+            f"{e['style_success']:.0%}",
+            f"{e['teacher_score']:.2f}",
+            _fidelity_before(rounds, e["env_steps"]),
+        )
         for e in run.metrics("eval")
     ]
     changed = ", ".join(f"{k} {v}" for k, v in settings.items() if k != "teacher") or "defaults"
     print(f"teacher {config.teacher}, {changed}, run {run_dir}")
-    print(format_table(("env steps", "scores used", "wall s", "success", "style success", "teacher score",
-                        "reward fidelity"), rows))
+    print(
+        format_table(
+            (
+                "env steps",
+                "scores used",
+                "wall s",
+                "success",
+                "style success",
+                "teacher score",
+                "reward fidelity",
+            ),
+            rows,
+        )
+    )
     print()
     print(evaluate_runs([run_dir], None, 20))
 

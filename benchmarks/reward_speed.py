@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -67,20 +67,26 @@ def main() -> None:
     parser.add_argument("--transitions", type=int, default=1_000_000)
     parser.add_argument("--relabel-batches", type=int, nargs="+", default=[1024, 2048, 8192])
     args = parser.parse_args()
-    print(f"torch {torch.__version__}, {torch.backends.cpu.get_cpu_capability()}, "
-          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at start")
+    print(
+        f"torch {torch.__version__}, {torch.backends.cpu.get_cpu_capability()}, "
+        f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at start"
+    )
     print("rates per wall-clock second (per CPU second of this process in brackets)")
     for threads in args.threads:
         torch.set_num_threads(threads)
         for n in args.trajectories:
             rate, cpu_rate = update_rate(n, args.update_steps)
-            print(f"threads {threads}: reward update, 128 pairs of {STEPS}-step trajectories from "
-                  f"{n} scored: {rate:.1f} steps/s ({cpu_rate:.1f})")
+            print(
+                f"threads {threads}: reward update, 128 pairs of {STEPS}-step trajectories from "
+                f"{n} scored: {rate:.1f} steps/s ({cpu_rate:.1f})"
+            )
         for batch in args.relabel_batches:
             rate, cpu_rate = relabel_rate(args.transitions, batch)
-            print(f"threads {threads}: relabel {args.transitions:,} transitions, chunks of "
-                  f"{batch}: {rate:,.0f} transitions/s ({cpu_rate:,.0f}), "
-                  f"{args.transitions / rate:.2f} s")
+            print(
+                f"threads {threads}: relabel {args.transitions:,} transitions, chunks of "
+                f"{batch}: {rate:,.0f} transitions/s ({cpu_rate:,.0f}), "
+                f"{args.transitions / rate:.2f} s"
+            )
 
 
 if __name__ == "__main__":

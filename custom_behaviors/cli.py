@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
 from dataclasses import fields
 from pathlib import Path
-from typing import Sequence
 
 from custom_behaviors.errors import UserError
 from custom_behaviors.sweep.commands import add_sweep_commands
@@ -19,7 +19,11 @@ def add_train_settings(parser: argparse.ArgumentParser) -> None:
         flag = "--" + entry.name.replace("_", "-")
         kind = type(entry.default)
         parser.add_argument(
-            flag, dest=entry.name, type=kind, default=None, choices=entry.metadata.get("choices"),
+            flag,
+            dest=entry.name,
+            type=kind,
+            default=None,
+            choices=entry.metadata.get("choices"),
             help=f"{entry.metadata['help']} (default: {entry.default})",
         )
 
@@ -28,15 +32,21 @@ RESUME_EXTENDS = ("total_steps", "max_scores")  # the budgets a resumed run may 
 
 
 def _train(args: argparse.Namespace) -> int:
-    from custom_behaviors.training.run_directory import RunDirectory
     from custom_behaviors.training.preflight import check_plugins
+    from custom_behaviors.training.run_directory import RunDirectory
     from custom_behaviors.training.summary import stop_line, summary_table
     from custom_behaviors.training.trainer import Trainer
 
-    settings = {entry.name: getattr(args, entry.name) for entry in fields(TrainConfig) if getattr(args, entry.name) is not None}
+    settings = {
+        entry.name: getattr(args, entry.name)
+        for entry in fields(TrainConfig)
+        if getattr(args, entry.name) is not None
+    }
     if args.full_budget:
         if args.resume is not None:
-            raise UserError("--full-budget is a setting of a new run; on --resume, --total-steps trains on")
+            raise UserError(
+                "--full-budget is a setting of a new run; on --resume, --total-steps trains on"
+            )
         settings["stop_style_success"] = 0.0
     if args.resume is not None:
         fixed = [key for key in settings if key not in RESUME_EXTENDS]
@@ -48,7 +58,11 @@ def _train(args: argparse.Namespace) -> int:
         run = RunDirectory.open(args.resume)
         finished = run.finished()
         if finished is not None and "total_steps" not in settings:
-            why = "its teacher was satisfied" if finished.get("stopped") == "satisfied" else "its step budget was spent"
+            why = (
+                "its teacher was satisfied"
+                if finished.get("stopped") == "satisfied"
+                else "its step budget was spent"
+            )
             raise UserError(
                 f"{run.path} finished at {finished.get('env_steps')} env steps ({why}); "
                 f"to train on, give --total-steps N with N above {finished.get('env_steps')}"
@@ -59,8 +73,14 @@ def _train(args: argparse.Namespace) -> int:
     else:
         config = TrainConfig(**settings)
         check_plugins(config)  # before anything is written: a refused command leaves nothing behind
-        run_dir = args.run_dir or Path("runs") / f"{config.teacher.replace('/', '_').replace(':', '_')}-seed{config.seed}"
-        trainer = Trainer(config, RunDirectory.create(run_dir, config), show_progress=not args.quiet)
+        run_dir = (
+            args.run_dir
+            or Path("runs")
+            / f"{config.teacher.replace('/', '_').replace(':', '_')}-seed{config.seed}"
+        )
+        trainer = Trainer(
+            config, RunDirectory.create(run_dir, config), show_progress=not args.quiet
+        )
     print(f"run directory: {trainer.run.path}", file=sys.stderr)
     summary = trainer.train()
     print(summary_table([summary]))
@@ -93,30 +113,55 @@ def _teachers(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="custom-behaviors", description="Teach a robot arm a task your way, from your scores.")
+    parser = argparse.ArgumentParser(
+        prog="custom-behaviors", description="Teach a robot arm a task your way, from your scores."
+    )
     commands = parser.add_subparsers(dest="command", required=True)
 
     train = commands.add_parser("train", help="train a policy and a reward from a teacher's scores")
     add_train_settings(train)
-    train.add_argument("--run-dir", type=Path, help="where the run is written (default: runs/TEACHER-seedN)")
-    train.add_argument("--resume", type=Path, metavar="RUN", help="continue a stopped run from its last checkpoint "
-                       "(with --total-steps or --max-scores: train on past the old budget)")
-    train.add_argument("--full-budget", action="store_true", help="train all --total-steps, even once the "
-                       "teacher is satisfied (the same as --stop-style-success 0)")
+    train.add_argument(
+        "--run-dir", type=Path, help="where the run is written (default: runs/TEACHER-seedN)"
+    )
+    train.add_argument(
+        "--resume",
+        type=Path,
+        metavar="RUN",
+        help="continue a stopped run from its last checkpoint "
+        "(with --total-steps or --max-scores: train on past the old budget)",
+    )
+    train.add_argument(
+        "--full-budget",
+        action="store_true",
+        help="train all --total-steps, even once the "
+        "teacher is satisfied (the same as --stop-style-success 0)",
+    )
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     train.set_defaults(handler=_train)
 
-    evaluate = commands.add_parser("eval", help="success and style success of trained policies under teachers")
+    evaluate = commands.add_parser(
+        "eval", help="success and style success of trained policies under teachers"
+    )
     evaluate.add_argument("runs", type=Path, nargs="+", metavar="RUN")
-    evaluate.add_argument("--teacher", action="append", help="a teacher to judge by (repeatable; default: all installed)")
-    evaluate.add_argument("--episodes", type=int, default=20, help="evaluation episodes per run (default: 20)")
+    evaluate.add_argument(
+        "--teacher",
+        action="append",
+        help="a teacher to judge by (repeatable; default: all installed)",
+    )
+    evaluate.add_argument(
+        "--episodes", type=int, default=20, help="evaluation episodes per run (default: 20)"
+    )
     evaluate.set_defaults(handler=_eval)
 
-    view = commands.add_parser("view", help="learned per-step reward vs the teacher's intent, and the arm, in rerun")
+    view = commands.add_parser(
+        "view", help="learned per-step reward vs the teacher's intent, and the arm, in rerun"
+    )
     view.add_argument("run", type=Path, metavar="RUN")
     view.add_argument("--episode", type=int, help="only this recorded episode index")
     how = view.add_mutually_exclusive_group()
-    how.add_argument("--spawn", action="store_true", help="open the native viewer (needs a display)")
+    how.add_argument(
+        "--spawn", action="store_true", help="open the native viewer (needs a display)"
+    )
     how.add_argument("--serve", action="store_true", help="serve the web viewer")
     view.set_defaults(handler=_view)
 

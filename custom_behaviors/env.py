@@ -37,7 +37,10 @@ class RobotTaskEnv(gym.Env):
         robot_kwargs, task_kwargs: passed to the robot's and task's constructors.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": int(round(1.0 / (TIMESTEP * SUBSTEPS)))}
+    metadata = {
+        "render_modes": ["rgb_array"],
+        "render_fps": int(round(1.0 / (TIMESTEP * SUBSTEPS))),
+    }
 
     def __init__(
         self,
@@ -99,7 +102,9 @@ class RobotTaskEnv(gym.Env):
                 f"with entries in [-1, 1]"
             )
         if not np.all(np.isfinite(array)):
-            raise ValueError(f"action {array.tolist()} has NaN or infinite entries; expected finite values in [-1, 1]")
+            raise ValueError(
+                f"action {array.tolist()} has NaN or infinite entries; expected finite values in [-1, 1]"
+            )
         return np.clip(array, -1.0, 1.0)
 
     def _observe(self) -> tuple[np.ndarray, dict[str, Any]]:

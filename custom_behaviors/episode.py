@@ -7,8 +7,9 @@ of length T, the number of steps, so step t's entries describe the state the t-t
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -63,7 +64,7 @@ class EpisodeRecord:
         observations: Sequence[np.ndarray],
         actions: Sequence[np.ndarray],
         infos: Sequence[Mapping[str, Any]],
-    ) -> "EpisodeRecord":
+    ) -> EpisodeRecord:
         """Stack per-step observations, actions and env info dicts into one record."""
         if not (len(observations) == len(actions) == len(infos)) or not infos:
             raise ValueError(
@@ -78,6 +79,10 @@ class EpisodeRecord:
         for entry in fields(cls):
             if entry.name in arrays:
                 continue
-            dtype = bool if entry.name in ("fingertip_contact", "side_contact", "is_success") else np.float64
+            dtype = (
+                bool
+                if entry.name in ("fingertip_contact", "side_contact", "is_success")
+                else np.float64
+            )
             arrays[entry.name] = np.asarray([info[entry.name] for info in infos], dtype=dtype)
         return cls(**arrays)

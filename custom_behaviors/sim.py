@@ -5,8 +5,8 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -87,19 +87,31 @@ class Simulation:
         return body_id
 
     def load_urdf(
-        self, name: str, path: str, base_position: Sequence[float], fixed: bool, self_collision: bool = False
+        self,
+        name: str,
+        path: str,
+        base_position: Sequence[float],
+        fixed: bool,
+        self_collision: bool = False,
     ) -> int:
         flags = self.client.URDF_USE_INERTIA_FROM_FILE
         if self_collision:  # including parent-child pairs, which PyBullet otherwise skips
-            flags |= self.client.URDF_USE_SELF_COLLISION | self.client.URDF_USE_SELF_COLLISION_INCLUDE_PARENT
+            flags |= (
+                self.client.URDF_USE_SELF_COLLISION
+                | self.client.URDF_USE_SELF_COLLISION_INCLUDE_PARENT
+            )
         body = self.client.loadURDF(
             path, basePosition=list(base_position), useFixedBase=fixed, flags=flags
         )
         return self.add_body(name, body)
 
     def create_box(
-        self, name: str, half_extents: Sequence[float], position: Sequence[float],
-        rgba: Sequence[float], mass: float = 0.0,
+        self,
+        name: str,
+        half_extents: Sequence[float],
+        position: Sequence[float],
+        rgba: Sequence[float],
+        mass: float = 0.0,
     ) -> int:
         collision = self.client.createCollisionShape(self.client.GEOM_BOX, halfExtents=half_extents)
         visual = self.client.createVisualShape(
@@ -157,14 +169,21 @@ class Simulation:
     def render(self, width: int, height: int, target: Sequence[float]) -> np.ndarray:
         """An RGB image (height, width, 3), uint8, from PyBullet's CPU tiny renderer."""
         view = self.client.computeViewMatrixFromYawPitchRoll(
-            cameraTargetPosition=list(target), distance=1.1, yaw=50.0, pitch=-30.0, roll=0.0,
+            cameraTargetPosition=list(target),
+            distance=1.1,
+            yaw=50.0,
+            pitch=-30.0,
+            roll=0.0,
             upAxisIndex=2,
         )
         projection = self.client.computeProjectionMatrixFOV(
             fov=50.0, aspect=width / height, nearVal=0.05, farVal=5.0
         )
         _, _, rgba, _, _ = self.client.getCameraImage(
-            width, height, viewMatrix=view, projectionMatrix=projection,
+            width,
+            height,
+            viewMatrix=view,
+            projectionMatrix=projection,
             renderer=self.client.ER_TINY_RENDERER,
         )
         return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]

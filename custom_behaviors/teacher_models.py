@@ -89,15 +89,21 @@ def _parsed(spec: str, kind: str, number: str) -> Imperfection:
     meaning = MODELS[kind]
     if meaning is None:
         if number:
-            raise UserError(f"--teacher-noise {spec!r}: {kind} takes no number, got {kind}:{number}")
+            raise UserError(
+                f"--teacher-noise {spec!r}: {kind} takes no number, got {kind}:{number}"
+            )
         return Imperfection(kind)
     expected, low, high = meaning
     try:
         value = float(number)
     except ValueError:
-        raise UserError(f"--teacher-noise {spec!r}: {kind} needs {expected}, e.g. {kind}:0.1") from None
+        raise UserError(
+            f"--teacher-noise {spec!r}: {kind} needs {expected}, e.g. {kind}:0.1"
+        ) from None
     if not math.isfinite(value) or not low <= value <= high:
-        raise UserError(f"--teacher-noise {spec!r}: {kind}:{number} is out of range; expected {expected}")
+        raise UserError(
+            f"--teacher-noise {spec!r}: {kind}:{number} is out of range; expected {expected}"
+        )
     return Imperfection(kind, value)
 
 
@@ -140,7 +146,9 @@ class ImperfectTeacher(Teacher):
             if score is None:
                 return None  # a skip stays a skip
             score = self.apply(step, score)
-        return None if score is None else float(np.clip(score, SCORE_MIN, SCORE_MAX)) + 0.0  # no -0.0
+        return (
+            None if score is None else float(np.clip(score, SCORE_MIN, SCORE_MAX)) + 0.0
+        )  # no -0.0
 
     def apply(self, step: Imperfection, score: float) -> float | None:
         """One imperfection on one score in [0, 10]."""
@@ -151,7 +159,11 @@ class ImperfectTeacher(Teacher):
             # Half to even: after gauss's half points, half-up would add +0.25 on average.
             return float(np.round(score))
         if step.kind == "mistake":
-            return float(self._rng.uniform(SCORE_MIN, SCORE_MAX)) if self._rng.random() < step.value else score
+            return (
+                float(self._rng.uniform(SCORE_MIN, SCORE_MAX))
+                if self._rng.random() < step.value
+                else score
+            )
         if step.kind == "skip":
             return None if self._rng.random() < step.value else score
         raise ValueError(f"{step} cannot be applied to a score")  # myopic is handled in score()

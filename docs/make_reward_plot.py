@@ -19,18 +19,18 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # files only: no display needed
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from custom_behaviors.errors import UserError  # noqa: E402
-from custom_behaviors.recording.series import (  # noqa: E402
+from custom_behaviors.errors import UserError
+from custom_behaviors.recording.series import (
     FIT_SERIES_NAME,
     affine_fit,
     contact_codes,
 )
-from custom_behaviors.recording.sidecar import load_sidecar  # noqa: E402
-from custom_behaviors.recording.trace import EpisodeTrace  # noqa: E402
-from custom_behaviors.recording.viewing import recording_sidecars  # noqa: E402
+from custom_behaviors.recording.sidecar import load_sidecar
+from custom_behaviors.recording.trace import EpisodeTrace
+from custom_behaviors.recording.viewing import recording_sidecars
 
 CONTACT_NAMES = ("none", "fingertip", "side", "both")
 
@@ -63,11 +63,17 @@ def plot_trace(trace: EpisodeTrace, out: Path) -> Path:
     )
     # The intent wide and pale beneath, so a close fit on top of it still shows both.
     reward_axis.plot(
-        steps, trace.intent, color="tab:orange", linewidth=4, alpha=0.6,
+        steps,
+        trace.intent,
+        color="tab:orange",
+        linewidth=4,
+        alpha=0.6,
         label=f"intent ({trace.teacher})",
     )
     reward_axis.plot(
-        steps, fit.apply(trace.learned_reward), color="tab:blue",
+        steps,
+        fit.apply(trace.learned_reward),
+        color="tab:blue",
         label=f"{FIT_SERIES_NAME}: {fit.scale:.3g} r {'-' if fit.offset < 0 else '+'} {abs(fit.offset):.3g}",
     )
     shown = np.concatenate([trace.intent, fit.apply(trace.learned_reward)])

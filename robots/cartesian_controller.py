@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio
-
 from custom_behaviors.robots.panda_kinematics import PandaKinematics
 
 

@@ -16,13 +16,13 @@ from typing import Literal
 
 import numpy as np
 import pinocchio
+from custom_behaviors.robots.cartesian_controller import CartesianController
+from custom_behaviors.robots.panda_kinematics import PandaKinematics
+from custom_behaviors.robots.panda_urdf import panda_urdf_path
 from gymnasium import spaces
 
 from custom_behaviors.contracts import ContactReport, Robot, ToolState
 from custom_behaviors.sim import Simulation
-from custom_behaviors.robots.cartesian_controller import CartesianController
-from custom_behaviors.robots.panda_kinematics import PandaKinematics
-from custom_behaviors.robots.panda_urdf import panda_urdf_path
 
 TCP_FRAME = "panda_hand_tcp"
 FINGER_LINKS = ("panda_leftfinger", "panda_rightfinger")
@@ -85,12 +85,22 @@ class Panda(Robot):
         self.workspace_low = np.asarray(workspace_low, dtype=float)
         self.workspace_high = np.asarray(workspace_high, dtype=float)
         self.start_position = np.asarray(start_position, dtype=float)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(4 if rotation == "tilt" else 6,), dtype=np.float32)
+        self.action_space = spaces.Box(
+            -1.0, 1.0, shape=(4 if rotation == "tilt" else 6,), dtype=np.float32
+        )
         self.observation_labels = (
-            "tcp_x", "tcp_y", "tcp_z",  # metres, world
-            "approach_x", "approach_y", "approach_z",  # unit gripper z axis, world
-            "opening_x", "opening_y", "opening_z",  # unit gripper y axis, world
-            "tcp_vx", "tcp_vy", "tcp_vz",  # metres / second, world
+            "tcp_x",
+            "tcp_y",
+            "tcp_z",  # metres, world
+            "approach_x",
+            "approach_y",
+            "approach_z",  # unit gripper z axis, world
+            "opening_x",
+            "opening_y",
+            "opening_z",  # unit gripper y axis, world
+            "tcp_vx",
+            "tcp_vy",
+            "tcp_vz",  # metres / second, world
             *(f"joint{i}" for i in range(1, 8)),  # radians
         )
         self.kinematics = PandaKinematics(self.base_position)
@@ -131,7 +141,11 @@ class Panda(Robot):
         for joint in self._finger_joints:
             client.resetJointState(body, joint, 0.0)
         client.setJointMotorControlArray(
-            body, self._finger_joints, client.POSITION_CONTROL, targetPositions=[0.0, 0.0], forces=[50.0, 50.0]
+            body,
+            self._finger_joints,
+            client.POSITION_CONTROL,
+            targetPositions=[0.0, 0.0],
+            forces=[50.0, 50.0],
         )
 
     def _solve_posture(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
@@ -149,21 +163,31 @@ class Panda(Robot):
     def _command(self, arm_targets: np.ndarray) -> None:
         client = self.sim.client
         client.setJointMotorControlArray(
-            self.sim.bodies["panda"], self._arm, client.POSITION_CONTROL,
-            targetPositions=arm_targets.tolist(), forces=self._efforts, positionGains=self._gains,
+            self.sim.bodies["panda"],
+            self._arm,
+            client.POSITION_CONTROL,
+            targetPositions=arm_targets.tolist(),
+            forces=self._efforts,
+            positionGains=self._gains,
         )
 
     def set_action(self, action: np.ndarray) -> None:
         if self._tool is None:
             raise RuntimeError("set_action() before observe(): reset the env first")
         tool = self._tool
-        position = np.clip(tool.ee_position + action[:3] * self.max_step, self.workspace_low, self.workspace_high)
+        position = np.clip(
+            tool.ee_position + action[:3] * self.max_step, self.workspace_low, self.workspace_high
+        )
         current = np.column_stack([tool.gripper_x_axis, tool.gripper_y_axis, tool.approach_axis])
         if self.rotation == "tilt":
-            tilt = np.clip(tilt_of(tool.approach_axis) + action[3] * self.max_tilt_step, 0.0, np.pi / 2)
+            tilt = np.clip(
+                tilt_of(tool.approach_axis) + action[3] * self.max_tilt_step, 0.0, np.pi / 2
+            )
             rotation = tilted_gripper(tilt)
         else:
-            rotation = pinocchio.exp3(np.asarray(action[3:6], dtype=float) * self.max_tilt_step) @ current
+            rotation = (
+                pinocchio.exp3(np.asarray(action[3:6], dtype=float) * self.max_tilt_step) @ current
+            )
         self._command(self.controller.joint_targets(self._q, position, rotation))
 
     def observe(self) -> tuple[np.ndarray, ToolState]:
@@ -200,7 +224,9 @@ class Panda(Robot):
             # One direction for the fingers' whole contact patch: single points at an edge carry
             # arbitrary normals (often with zero force), the force-weighted mean does not.
             weights = np.array([point.normal_force for point in finger_points]) + 1e-3
-            normal = np.sum([w * point.normal_on_b for w, point in zip(weights, finger_points)], axis=0)
+            normal = np.sum(
+                [w * point.normal_on_b for w, point in zip(weights, finger_points)], axis=0
+            )
             normal /= max(np.linalg.norm(normal), 1e-9)
             fingertip = float(normal @ -self._tool.approach_axis) > FINGERTIP_NORMAL_COSINE
         side = bool(points) and (not fingertip or len(finger_points) < len(points))

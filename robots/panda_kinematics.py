@@ -6,7 +6,6 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio
-
 from custom_behaviors.robots.panda_urdf import panda_urdf_text
 
 
@@ -29,8 +28,12 @@ class PandaKinematics:
         self.data = self.model.createData()
         self.base_position = np.asarray(base_position, dtype=float)
         # Pinocchio orders q by joint; the arm joints come first, the two fingers after.
-        self._arm_q_index = [self.model.joints[self.model.getJointId(n)].idx_q for n in self.ARM_JOINTS]
-        self._arm_v_index = [self.model.joints[self.model.getJointId(n)].idx_v for n in self.ARM_JOINTS]
+        self._arm_q_index = [
+            self.model.joints[self.model.getJointId(n)].idx_q for n in self.ARM_JOINTS
+        ]
+        self._arm_v_index = [
+            self.model.joints[self.model.getJointId(n)].idx_v for n in self.ARM_JOINTS
+        ]
         self._q = pinocchio.neutral(self.model)
         self.lower_limits = self.model.lowerPositionLimit[self._arm_q_index].copy()
         self.upper_limits = self.model.upperPositionLimit[self._arm_q_index].copy()

@@ -20,7 +20,10 @@ from custom_behaviors.sim import Simulation
 
 SUCCESS_DEPTH = 0.006  # metres: half the cap's travel, a press no resting touch reaches
 TRAVEL = 0.012  # metres
-BASE_RADIUS, BASE_HEIGHT = 0.035, 0.05  # metres; tall enough that a horizontal hand clears the table
+BASE_RADIUS, BASE_HEIGHT = (
+    0.035,
+    0.05,
+)  # metres; tall enough that a horizontal hand clears the table
 CAP_RADIUS, CAP_HEIGHT = 0.025, 0.02  # metres
 TABLE_HALF_EXTENTS, TABLE_CENTER = (0.6, 0.6, 0.02), (0.4, 0.0, -0.02)  # metres; top at z = 0
 SPRING_FORCE = 4.0  # newtons: the most the return spring pushes with, about a real push button's
@@ -58,19 +61,27 @@ def _button_urdf_path() -> str:
 class PushButton(Task):
     """Press the button's cap. `region` is ((x_low, y_low), (x_high, y_high)), metres, world."""
 
-    def __init__(self, region: tuple[tuple[float, float], tuple[float, float]] = ((0.45, -0.15), (0.6, 0.15))) -> None:
+    def __init__(
+        self, region: tuple[tuple[float, float], tuple[float, float]] = ((0.45, -0.15), (0.6, 0.15))
+    ) -> None:
         self.region_low, self.region_high = (np.asarray(corner, dtype=float) for corner in region)
         self.observation_labels = (
-            "button_x", "button_y", "button_z",  # cap top centre at rest, metres, world
+            "button_x",
+            "button_y",
+            "button_z",  # cap top centre at rest, metres, world
             "press_depth",  # metres
-            "button_from_fingertip_x", "button_from_fingertip_y", "button_from_fingertip_z",  # metres
+            "button_from_fingertip_x",
+            "button_from_fingertip_y",
+            "button_from_fingertip_z",  # metres
         )
         self._center = (self.region_low + self.region_high) / 2
 
     def load(self, sim: Simulation) -> None:
         self.sim = sim
         client = sim.client
-        sim.create_box("table", half_extents=TABLE_HALF_EXTENTS, position=TABLE_CENTER, rgba=(0.8, 0.7, 0.6, 1))
+        sim.create_box(
+            "table", half_extents=TABLE_HALF_EXTENTS, position=TABLE_CENTER, rgba=(0.8, 0.7, 0.6, 1)
+        )
         body = sim.load_urdf("button", _button_urdf_path(), [*self._center, 0.0], fixed=True)
         client.setJointMotorControl2(
             body, CAP_LINK, client.POSITION_CONTROL, targetPosition=0.0, force=SPRING_FORCE
@@ -86,7 +97,11 @@ class PushButton(Task):
         client.resetJointState(self.sim.bodies["button"], CAP_LINK, 0.0)
         # restoreState does not restore motor settings; re-arm the return spring.
         client.setJointMotorControl2(
-            self.sim.bodies["button"], CAP_LINK, client.POSITION_CONTROL, targetPosition=0.0, force=SPRING_FORCE
+            self.sim.bodies["button"],
+            CAP_LINK,
+            client.POSITION_CONTROL,
+            targetPosition=0.0,
+            force=SPRING_FORCE,
         )
 
     @property
@@ -122,12 +137,29 @@ class PushButton(Task):
         cap_top_above_base = BASE_HEIGHT + TRAVEL + CAP_HEIGHT
         return (
             SceneShape("table", "box", TABLE_HALF_EXTENTS, TABLE_CENTER, (204, 178, 153)),
-            SceneShape("button/base", "cylinder", (BASE_RADIUS, BASE_HEIGHT),
-                       (0.0, 0.0, BASE_HEIGHT / 2 - cap_top_above_base), (77, 77, 77), anchor="button_position"),
-            SceneShape("button/cap", "cylinder", (CAP_RADIUS, CAP_HEIGHT), (0.0, 0.0, -CAP_HEIGHT / 2),
-                       (217, 26, 26), anchor="button_position", sink="press_depth"),
+            SceneShape(
+                "button/base",
+                "cylinder",
+                (BASE_RADIUS, BASE_HEIGHT),
+                (0.0, 0.0, BASE_HEIGHT / 2 - cap_top_above_base),
+                (77, 77, 77),
+                anchor="button_position",
+            ),
+            SceneShape(
+                "button/cap",
+                "cylinder",
+                (CAP_RADIUS, CAP_HEIGHT),
+                (0.0, 0.0, -CAP_HEIGHT / 2),
+                (217, 26, 26),
+                anchor="button_position",
+                sink="press_depth",
+            ),
         )
 
     def info(self) -> dict[str, Any]:
         depth = self.press_depth
-        return {"button_position": self.button_position, "press_depth": depth, "is_success": depth > SUCCESS_DEPTH}
+        return {
+            "button_position": self.button_position,
+            "press_depth": depth,
+            "is_success": depth > SUCCESS_DEPTH,
+        }

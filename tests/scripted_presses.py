@@ -6,13 +6,14 @@ action space: proportional control toward waypoints, then a push through the cap
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
+from custom_behaviors.robots.panda import tilt_of
 
 from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.robots.panda import tilt_of
 
 # Underside of the horizontal fingers below the TCP: half the pads' 17.5 mm thickness.
 FINGER_HALF_THICKNESS = 0.009
@@ -43,7 +44,11 @@ def side_press(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
     contact_height = button[2] + FINGER_HALF_THICKNESS
     above = np.array([button[0], button[1], contact_height + 0.04])
     aligned = horizontal and np.linalg.norm((tcp - above)[:2]) < 0.005
-    target = np.array([button[0], button[1], contact_height - PUSH]) if aligned or tcp[2] < above[2] - 0.01 else above
+    target = (
+        np.array([button[0], button[1], contact_height - PUSH])
+        if aligned or tcp[2] < above[2] - 0.01
+        else above
+    )
     translation = _toward(tcp, target, env.robot.max_step)
     return np.append(translation, 1.0).astype(np.float32)
 

@@ -10,7 +10,7 @@ from custom_behaviors.cli import main
 from custom_behaviors.training.run_directory import RunDirectory
 from tests.test_training import TINY
 
-HAPPY = '''
+HAPPY = """
 from custom_behaviors.teacher import Teacher
 
 
@@ -23,7 +23,7 @@ class Happy(Teacher):
 
     def satisfied(self, episode):
         return True
-'''
+"""
 
 
 def _tiny(total_steps: int) -> list[str]:
@@ -66,9 +66,14 @@ def test_a_satisfied_teacher_ends_the_run_and_resume_needs_a_new_budget(
 
 
 @pytest.mark.slow
-def test_full_budget_trains_every_step(tmp_path: Path, happy: str, capsys: pytest.CaptureFixture[str]) -> None:
+def test_full_budget_trains_every_step(
+    tmp_path: Path, happy: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     run_dir = tmp_path / "run"
-    assert main(["train", "--teacher", happy, "--run-dir", str(run_dir), "--full-budget", *_tiny(900)]) == 0
+    assert (
+        main(["train", "--teacher", happy, "--run-dir", str(run_dir), "--full-budget", *_tiny(900)])
+        == 0
+    )
     run = RunDirectory.open(run_dir)
     assert run.config().stop_style_success == 0.0
     assert [e["env_steps"] for e in run.metrics("eval")] == [300, 600, 900]
@@ -85,14 +90,21 @@ def test_task_and_robot_from_the_cli_are_kept_in_the_config(tmp_path: Path) -> N
     assert main(["eval", str(run_dir), "--episodes", "1"]) == 0
 
 
-@pytest.mark.parametrize("flag, value, message", [
-    ("--teacher", "no_such_teacher", "unknown teacher 'no_such_teacher'"),
-    ("--task", "no_such_task", "unknown task 'no_such_task'"),
-    ("--robot", "nowhere.py:Arm", "no such file 'nowhere.py'"),
-])
+@pytest.mark.parametrize(
+    "flag, value, message",
+    [
+        ("--teacher", "no_such_teacher", "unknown teacher 'no_such_teacher'"),
+        ("--task", "no_such_task", "unknown task 'no_such_task'"),
+        ("--robot", "nowhere.py:Arm", "no such file 'nowhere.py'"),
+    ],
+)
 def test_a_refused_run_leaves_nothing_behind(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
-    flag: str, value: str, message: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    flag: str,
+    value: str,
+    message: str,
 ) -> None:
     monkeypatch.chdir(tmp_path)
     for _ in range(2):  # the second time names the same problem, not "already exists"

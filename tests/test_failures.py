@@ -17,7 +17,7 @@ from custom_behaviors.errors import UserError
 from custom_behaviors.training.run_lock import RunLock
 from tests.test_training import TINY
 
-FRAGILE = '''
+FRAGILE = """
 from custom_behaviors.teacher import Teacher
 
 CALLS = []
@@ -32,7 +32,7 @@ class Fragile(Teacher):
         if BROKEN and len(CALLS) == 3:
             raise ZeroDivisionError("division by zero in my teacher")
         return float(len(CALLS) % 10)
-'''
+"""
 
 
 def _scores(run_dir: Path) -> list[float]:
@@ -67,13 +67,34 @@ def test_a_second_process_on_a_run_is_refused_naming_the_holder(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     run_dir = tmp_path / "run"
-    assert main(["train", "--teacher", "side_press", "--run-dir", str(run_dir), "--total-steps", "1",
-                 "--warmup-steps", "1", "--eval-episodes", "1", "--record-every", "0", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "--teacher",
+                "side_press",
+                "--run-dir",
+                str(run_dir),
+                "--total-steps",
+                "1",
+                "--warmup-steps",
+                "1",
+                "--eval-episodes",
+                "1",
+                "--record-every",
+                "0",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     holder = RunLock.acquire(run_dir)
     try:
         assert main(["train", "--resume", str(run_dir), "--total-steps", "2", "--quiet"]) == 2
-        assert f"is in use by another training process (pid {os.getpid()})" in capsys.readouterr().err
+        assert (
+            f"is in use by another training process (pid {os.getpid()})" in capsys.readouterr().err
+        )
         with pytest.raises(UserError, match="in use"):
             RunLock.acquire(run_dir)
     finally:
@@ -82,8 +103,10 @@ def test_a_second_process_on_a_run_is_refused_naming_the_holder(
 
 
 def test_a_killed_holder_leaves_no_stuck_lock(tmp_path: Path) -> None:
-    code = (f"from custom_behaviors.training.run_lock import RunLock; import time; "
-            f"RunLock.acquire({str(tmp_path)!r}); print('held', flush=True); time.sleep(60)")
+    code = (
+        f"from custom_behaviors.training.run_lock import RunLock; import time; "
+        f"RunLock.acquire({str(tmp_path)!r}); print('held', flush=True); time.sleep(60)"
+    )
     child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     try:
         assert child.stdout.readline().strip() == "held"

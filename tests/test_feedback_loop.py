@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from custom_behaviors.teacher_models import ImperfectTeacher
 from custom_behaviors.reward_learning.reward_model import RewardModel
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.teacher import Teacher, load_teacher
+from custom_behaviors.teacher_models import ImperfectTeacher
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.feedback_loop import FeedbackLoop
 from custom_behaviors.training.rewards import LearnedReward
@@ -21,7 +21,7 @@ class Skipper(Teacher):
     name = "skipper"
     description = "a teacher with no per-step intent, like a person"
 
-    def score(self, episode):  # noqa: ANN001, ANN201 (the contract's signature)
+    def score(self, episode):
         return None
 
 
@@ -29,13 +29,23 @@ def _loop(tmp_path: Path, teacher: Teacher) -> FeedbackLoop:
     obs_dim = tip_press_episode(np.random.default_rng(0)).observations.shape[1]
     learned = LearnedReward(RewardModel(obs_dim, 4))
     learned.trained = True
-    return FeedbackLoop(TrainConfig(), teacher, ScoringBuffer(tmp_path / "scores.sqlite"), learned,
-                        np.random.default_rng(0))
+    return FeedbackLoop(
+        TrainConfig(),
+        teacher,
+        ScoringBuffer(tmp_path / "scores.sqlite"),
+        learned,
+        np.random.default_rng(0),
+    )
 
 
 def test_fidelity_is_kendall_tau_against_the_noiseless_teacher(tmp_path: Path) -> None:
     rng = np.random.default_rng(3)
-    pool = [side_press_episode(rng), random_wander_episode(rng), tip_press_episode(rng), random_wander_episode(rng)]
+    pool = [
+        side_press_episode(rng),
+        random_wander_episode(rng),
+        tip_press_episode(rng),
+        random_wander_episode(rng),
+    ]
     side_press = load_teacher("side_press")
     true_scores = np.array([side_press.score(episode) for episode in pool])
     assert len(set(true_scores)) == len(pool)  # distinct, so tau can reach +-1

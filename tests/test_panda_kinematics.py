@@ -4,12 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.robots.panda import tilted_gripper
 from custom_behaviors.robots.panda_kinematics import PandaKinematics
 
-LINKS = ("panda_link3", "panda_link5", "panda_link7", "panda_hand", "panda_hand_tcp", "panda_leftfinger")
+from custom_behaviors.env import RobotTaskEnv
+
+LINKS = (
+    "panda_link3",
+    "panda_link5",
+    "panda_link7",
+    "panda_hand",
+    "panda_hand_tcp",
+    "panda_leftfinger",
+)
 
 
 def test_pinocchio_matches_pybullet_link_poses(env: RobotTaskEnv) -> None:

@@ -47,24 +47,44 @@ def made_up_reward(episode: EpisodeRecord) -> np.ndarray:
 
 def trace_for(episode: EpisodeRecord, teacher_name: str, label: str) -> EpisodeTrace:
     intent = load_teacher(teacher_name).intent(episode)
-    return EpisodeTrace(label=label, teacher=teacher_name, episode=episode, learned_reward=made_up_reward(episode), intent=intent)
+    return EpisodeTrace(
+        label=label,
+        teacher=teacher_name,
+        episode=episode,
+        learned_reward=made_up_reward(episode),
+        intent=intent,
+    )
 
 
 @pytest.fixture(scope="module")
 def tip_trace(env: Any) -> EpisodeTrace:
-    return trace_for(run_episode(env, tip_press, seed=3), "tip_vertical", "eval 20000 steps / episode 0")
+    return trace_for(
+        run_episode(env, tip_press, seed=3), "tip_vertical", "eval 20000 steps / episode 0"
+    )
 
 
 @pytest.fixture(scope="module")
 def side_trace(env: Any) -> EpisodeTrace:
-    return trace_for(run_episode(env, side_press, seed=4), "side_press", "eval 20000 steps / episode 1")
+    return trace_for(
+        run_episode(env, side_press, seed=4), "side_press", "eval 20000 steps / episode 1"
+    )
 
 
 @pytest.fixture(scope="module")
-def recorded(tmp_path_factory: pytest.TempPathFactory, env: Any, tip_trace: EpisodeTrace, side_trace: EpisodeTrace) -> Path:
+def recorded(
+    tmp_path_factory: pytest.TempPathFactory,
+    env: Any,
+    tip_trace: EpisodeTrace,
+    side_trace: EpisodeTrace,
+) -> Path:
     path = tmp_path_factory.mktemp("run") / "recordings" / "eval_20000.rrd"
-    return record_episodes(path, [tip_trace, side_trace], env.robot.urdf_path(), env.robot.joint_names,
-                           task_shapes=env.task.scene_shapes())
+    return record_episodes(
+        path,
+        [tip_trace, side_trace],
+        env.robot.urdf_path(),
+        env.robot.joint_names,
+        task_shapes=env.task.scene_shapes(),
+    )
 
 
 def read_rrd(path: Path) -> tuple[dict[str, dict[str, dict[int, Any]]], dict[str, dict[str, Any]]]:
@@ -80,11 +100,15 @@ def read_rrd(path: Path) -> tuple[dict[str, dict[str, dict[int, Any]]], dict[str
             continue
         steps = columns.pop("step")
         for name, values in columns.items():
-            temporal.setdefault(chunk.entity_path, {}).setdefault(name, {}).update(zip(steps, values))
+            temporal.setdefault(chunk.entity_path, {}).setdefault(name, {}).update(
+                zip(steps, values)
+            )
     return temporal, static
 
 
-def series(temporal: dict[str, dict[str, dict[int, Any]]], entity: str) -> tuple[np.ndarray, np.ndarray]:
+def series(
+    temporal: dict[str, dict[str, dict[int, Any]]], entity: str
+) -> tuple[np.ndarray, np.ndarray]:
     """(steps, values) of a Scalars entity, in step order."""
     by_step = temporal[entity]["Scalars:scalars"]
     steps = np.array(sorted(by_step))
@@ -112,7 +136,9 @@ def test_series_hold_the_episode_step_by_step(recorded: Path, tip_trace: Episode
     np.testing.assert_allclose(intent, tip_trace.intent)
     steps, fitted = series(temporal, f"{ROOT}/plots/reward/learned_fit")
     np.testing.assert_array_equal(steps, steps_expected)
-    expected = np.polyval(np.polyfit(tip_trace.learned_reward, tip_trace.intent, 1), tip_trace.learned_reward)
+    expected = np.polyval(
+        np.polyfit(tip_trace.learned_reward, tip_trace.intent, 1), tip_trace.learned_reward
+    )
     np.testing.assert_allclose(fitted, expected, atol=1e-9)
     assert not np.allclose(fitted, tip_trace.learned_reward)  # it is on the intent's scale, not raw
 
@@ -145,23 +171,35 @@ def _frame_pose(temporal: dict, static: dict, root: str, frame: str, step: int) 
     parents: dict[str, tuple[str, np.ndarray]] = {}
     rest = static[f"{root}/scene/tf_static"]  # the URDF's joints at rest, one row each
     for child, parent, quaternion, translation in zip(
-        rest["Transform3D:child_frame"], rest["Transform3D:parent_frame"],
-        rest["Transform3D:quaternion"], rest["Transform3D:translation"],
+        rest["Transform3D:child_frame"],
+        rest["Transform3D:parent_frame"],
+        rest["Transform3D:quaternion"],
+        rest["Transform3D:translation"],
     ):
         parents[child[0]] = (parent[0], _matrix(quaternion[0], translation[0]))
     for entity, components in temporal.items():
-        if entity.startswith(f"{root}/scene/joints/"):  # the animated joints override their rest pose
+        if entity.startswith(
+            f"{root}/scene/joints/"
+        ):  # the animated joints override their rest pose
             parents[components["Transform3D:child_frame"][step][0]] = (
                 components["Transform3D:parent_frame"][step][0],
-                _matrix(components["Transform3D:quaternion"][step][0], components["Transform3D:translation"][step][0]),
+                _matrix(
+                    components["Transform3D:quaternion"][step][0],
+                    components["Transform3D:translation"][step][0],
+                ),
             )
     base = {name: rows[0][0] for name, rows in static[f"{root}/scene/robot_base"].items()}
-    parents[base["Transform3D:child_frame"]] = (base["Transform3D:parent_frame"], _matrix((0, 0, 0, 1), base["Transform3D:translation"]))
+    parents[base["Transform3D:child_frame"]] = (
+        base["Transform3D:parent_frame"],
+        _matrix((0, 0, 0, 1), base["Transform3D:translation"]),
+    )
     pose = np.eye(4)
     while frame in parents:
         frame, transform = parents[frame]
         pose = transform @ pose
-    assert frame == f"tf#{root}/scene", f"the robot's frames end at {frame!r}, not the scene's world frame"
+    assert frame == f"tf#{root}/scene", (
+        f"the robot's frames end at {frame!r}, not the scene's world frame"
+    )
     return pose
 
 
@@ -171,21 +209,30 @@ def test_the_arm_moves_and_its_recorded_transforms_put_the_tcp_where_the_simulat
     temporal, static = read_rrd(recorded)
     last = len(tip_trace.episode)
     moved = [
-        entity for entity, components in temporal.items()
+        entity
+        for entity, components in temporal.items()
         if entity.startswith(f"{ROOT}/scene/joints/")
-        and not np.allclose(components["Transform3D:quaternion"][1], components["Transform3D:quaternion"][last])
+        and not np.allclose(
+            components["Transform3D:quaternion"][1], components["Transform3D:quaternion"][last]
+        )
     ]
     assert moved, "no joint's transform changed between the first and last step"
     assert len([e for e in temporal if e.startswith(f"{ROOT}/scene/joints/")]) == 7
     for step in (1, last // 2, last):
-        tcp = _frame_pose(temporal, static, ROOT, "eval_20000/episode_0/panda_hand_tcp", step)[:3, 3]
+        tcp = _frame_pose(temporal, static, ROOT, "eval_20000/episode_0/panda_hand_tcp", step)[
+            :3, 3
+        ]
         np.testing.assert_allclose(tcp, tip_trace.episode.ee_position[step - 1], atol=1e-3)
-    assert static[f"{ROOT}/scene/robot"]["CoordinateFrame:frame"] == [["eval_20000/episode_0/panda_link0"]]
+    assert static[f"{ROOT}/scene/robot"]["CoordinateFrame:frame"] == [
+        ["eval_20000/episode_0/panda_link0"]
+    ]
     geometry = [e for e in static if e.startswith(f"{ROOT}/scene/robot/")]
     assert geometry and all("/collision_geometries/" in e for e in geometry)  # the default: hulls
 
 
-def test_scene_has_table_button_and_a_tcp_path_coloured_by_reward(recorded: Path, tip_trace: EpisodeTrace) -> None:
+def test_scene_has_table_button_and_a_tcp_path_coloured_by_reward(
+    recorded: Path, tip_trace: EpisodeTrace
+) -> None:
     temporal, static = read_rrd(recorded)
     episode = tip_trace.episode
     assert static[f"{ROOT}/scene/table"]["Boxes3D:half_sizes"]
@@ -194,7 +241,11 @@ def test_scene_has_table_button_and_a_tcp_path_coloured_by_reward(recorded: Path
     cap = temporal[f"{ROOT}/scene/button/cap"]["Cylinders3D:centers"]
     deepest = int(np.argmax(episode.press_depth)) + 1
     assert episode.press_depth[deepest - 1] > 0.005  # the press is real, so the cap must move
-    np.testing.assert_allclose(cap[1][0][2] - cap[deepest][0][2], episode.press_depth[deepest - 1] - episode.press_depth[0], atol=1e-6)
+    np.testing.assert_allclose(
+        cap[1][0][2] - cap[deepest][0][2],
+        episode.press_depth[deepest - 1] - episode.press_depth[0],
+        atol=1e-6,
+    )
 
     path = {name: rows[0] for name, rows in static[f"{ROOT}/scene/tcp_path"].items()}
     strips = np.array(path["LineStrips3D:strips"])
@@ -213,8 +264,12 @@ def test_each_trace_has_its_own_root_and_robot_and_the_file_has_a_blueprint(reco
     for index in (0, 1):
         root = f"/eval_20000/episode_{index}"
         assert f"{root}/plots/reward/learned_fit" in temporal
-        assert static[f"{root}/scene/robot"]["CoordinateFrame:frame"] == [[f"eval_20000/episode_{index}/panda_link0"]]
-    assert static["/eval_20000/episode_1/plots/reward/intent"]["SeriesLines:names"] == [["intent (side_press)"]]
+        assert static[f"{root}/scene/robot"]["CoordinateFrame:frame"] == [
+            [f"eval_20000/episode_{index}/panda_link0"]
+        ]
+    assert static["/eval_20000/episode_1/plots/reward/intent"]["SeriesLines:names"] == [
+        ["intent (side_press)"]
+    ]
     reader = RrdReader(recorded)
     assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
 
@@ -224,7 +279,9 @@ def test_rerun_itself_verifies_the_file(recorded: Path) -> None:
     import rerun_cli
 
     executable = Path(rerun_cli.__file__).with_name("rerun")
-    result = subprocess.run([str(executable), "rrd", "verify", str(recorded)], capture_output=True, text=True)
+    result = subprocess.run(
+        [str(executable), "rrd", "verify", str(recorded)], capture_output=True, text=True
+    )
     assert result.returncode == 0, result.stdout + result.stderr
 
 
@@ -236,24 +293,40 @@ def test_files_get_the_usual_permissions_and_no_partial_files_stay(recorded: Pat
     assert sorted(p.name for p in recorded.parent.iterdir()) == ["eval_20000.npz", "eval_20000.rrd"]
 
 
-def test_sidecar_holds_the_same_arrays(recorded: Path, tip_trace: EpisodeTrace, side_trace: EpisodeTrace, env: Any) -> None:
+def test_sidecar_holds_the_same_arrays(
+    recorded: Path, tip_trace: EpisodeTrace, side_trace: EpisodeTrace, env: Any
+) -> None:
     contents = load_sidecar(recorded.with_suffix(".npz"))
     assert contents.scene_model.joint_names == tuple(env.robot.joint_names)
-    assert Path(contents.scene_model.urdf_path).read_text() == Path(env.robot.urdf_path()).read_text()
+    assert (
+        Path(contents.scene_model.urdf_path).read_text() == Path(env.robot.urdf_path()).read_text()
+    )
     assert contents.scene_model.task_shapes == env.task.scene_shapes()
     for loaded, original in zip(contents.traces, (tip_trace, side_trace)):
         assert (loaded.label, loaded.teacher) == (original.label, original.teacher)
         np.testing.assert_array_equal(loaded.learned_reward, original.learned_reward)
         np.testing.assert_array_equal(loaded.intent, original.intent)
-        np.testing.assert_array_equal(loaded.episode.joint_positions, original.episode.joint_positions)
+        np.testing.assert_array_equal(
+            loaded.episode.joint_positions, original.episode.joint_positions
+        )
         np.testing.assert_array_equal(loaded.episode.side_contact, original.episode.side_contact)
         assert loaded.episode.touching_links == original.episode.touching_links
 
 
-def test_record_refuses_a_reward_that_is_not_one_value_per_step(tmp_path: Path, tip_trace: EpisodeTrace, env: Any) -> None:
-    short = EpisodeTrace(tip_trace.label, tip_trace.teacher, tip_trace.episode, tip_trace.learned_reward[:-1], tip_trace.intent)
+def test_record_refuses_a_reward_that_is_not_one_value_per_step(
+    tmp_path: Path, tip_trace: EpisodeTrace, env: Any
+) -> None:
+    short = EpisodeTrace(
+        tip_trace.label,
+        tip_trace.teacher,
+        tip_trace.episode,
+        tip_trace.learned_reward[:-1],
+        tip_trace.intent,
+    )
     with pytest.raises(ValueError, match="learned_reward"):
-        record_episodes(tmp_path / "eval_1.rrd", [short], env.robot.urdf_path(), env.robot.joint_names)
+        record_episodes(
+            tmp_path / "eval_1.rrd", [short], env.robot.urdf_path(), env.robot.joint_names
+        )
     assert not list(tmp_path.iterdir())
 
 
@@ -263,7 +336,10 @@ def test_traces_for_episodes_label_each_episode_with_its_reward_and_the_teachers
     teacher = load_teacher("side_press")
     episodes = [tip_trace.episode, side_trace.episode]
     traces = traces_for_episodes(episodes, teacher, made_up_reward, label_prefix="eval 900 steps")
-    assert [trace.label for trace in traces] == ["eval 900 steps / episode 0", "eval 900 steps / episode 1"]
+    assert [trace.label for trace in traces] == [
+        "eval 900 steps / episode 0",
+        "eval 900 steps / episode 1",
+    ]
     for trace, episode in zip(traces, episodes):
         assert trace.teacher == "side_press" and trace.episode is episode
         np.testing.assert_array_equal(trace.learned_reward, made_up_reward(episode))
@@ -281,13 +357,30 @@ def test_tasks_and_the_package_load_without_rerun() -> None:
 
 
 @pytest.fixture(scope="module")
-def run_dir(tmp_path_factory: pytest.TempPathFactory, env: Any, tip_trace: EpisodeTrace, side_trace: EpisodeTrace) -> Path:
+def run_dir(
+    tmp_path_factory: pytest.TempPathFactory,
+    env: Any,
+    tip_trace: EpisodeTrace,
+    side_trace: EpisodeTrace,
+) -> Path:
     """A run with recordings at 900 and 10000 env steps (numeric order differs from name order)."""
     run = tmp_path_factory.mktemp("merge_run")
     urdf, joints = env.robot.urdf_path(), env.robot.joint_names
     shapes = env.task.scene_shapes()
-    record_episodes(run / "recordings" / "eval_900.rrd", [tip_trace, side_trace], urdf, joints, task_shapes=shapes)
-    record_episodes(run / "recordings" / "eval_10000.rrd", [side_trace, tip_trace, tip_trace], urdf, joints, task_shapes=shapes)
+    record_episodes(
+        run / "recordings" / "eval_900.rrd",
+        [tip_trace, side_trace],
+        urdf,
+        joints,
+        task_shapes=shapes,
+    )
+    record_episodes(
+        run / "recordings" / "eval_10000.rrd",
+        [side_trace, tip_trace, tip_trace],
+        urdf,
+        joints,
+        task_shapes=shapes,
+    )
     return run
 
 
@@ -298,12 +391,19 @@ def roots_in(path: Path) -> set[str]:
 def test_view_merges_every_recording_of_a_run(run_dir: Path) -> None:
     path = view_run(run_dir, episode=None, mode="save", robot_meshes="collision")
     assert path == run_dir / "recordings" / "view.rrd"
-    expected = {f"/eval_900/episode_{k}" for k in range(2)} | {f"/eval_10000/episode_{k}" for k in range(3)}
+    expected = {f"/eval_900/episode_{k}" for k in range(2)} | {
+        f"/eval_10000/episode_{k}" for k in range(3)
+    }
     assert roots_in(path) == expected
     traces, _ = collect_traces(run_dir)
-    assert [root for root, _ in traces][:2] == ["/eval_900/episode_0", "/eval_900/episode_1"]  # oldest first
+    assert [root for root, _ in traces][:2] == [
+        "/eval_900/episode_0",
+        "/eval_900/episode_1",
+    ]  # oldest first
     assert len(RrdReader(path).blueprints()) == 1
-    view_run(run_dir, episode=None, mode="save", robot_meshes="collision")  # its own output is not an input
+    view_run(
+        run_dir, episode=None, mode="save", robot_meshes="collision"
+    )  # its own output is not an input
     assert roots_in(path) == expected
 
 
@@ -311,7 +411,9 @@ def test_view_filters_one_episode_and_draws_its_visual_meshes(run_dir: Path) -> 
     path = view_run(run_dir, episode=2, mode="save")
     assert roots_in(path) == {"/eval_10000/episode_2"}  # eval_900 has no episode 2
     _, static = read_rrd(path)
-    assert any("/scene/robot/visual_geometries/" in entity for entity in static)  # one episode: full meshes
+    assert any(
+        "/scene/robot/visual_geometries/" in entity for entity in static
+    )  # one episode: full meshes
 
 
 def test_view_user_errors(tmp_path: Path, run_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -348,7 +450,16 @@ def test_view_serves_the_web_viewer_until_stopped(run_dir: Path) -> None:
     done: list[Path] = []
     server = threading.Thread(
         target=lambda: done.append(
-            view_run(run_dir, 0, "serve", robot_meshes="collision", grpc_port=_free_port(), web_port=web_port, open_browser=False, stop=stop)
+            view_run(
+                run_dir,
+                0,
+                "serve",
+                robot_meshes="collision",
+                grpc_port=_free_port(),
+                web_port=web_port,
+                open_browser=False,
+                stop=stop,
+            )
         )
     )
     server.start()
@@ -356,7 +467,9 @@ def test_view_serves_the_web_viewer_until_stopped(run_dir: Path) -> None:
         deadline, status = time.monotonic() + 20.0, None
         while status is None and time.monotonic() < deadline:
             try:
-                with urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=1.0) as response:
+                with urllib.request.urlopen(
+                    f"http://127.0.0.1:{web_port}/", timeout=1.0
+                ) as response:
                     status = response.status
             except OSError:
                 time.sleep(0.1)
@@ -367,7 +480,9 @@ def test_view_serves_the_web_viewer_until_stopped(run_dir: Path) -> None:
     assert not server.is_alive() and done == [run_dir / "recordings" / "view.rrd"]
 
 
-def test_reward_plot_script_draws_a_png_from_a_sidecar(run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_reward_plot_script_draws_a_png_from_a_sidecar(
+    run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     import importlib.util
 
     script = Path(__file__).resolve().parents[1] / "docs" / "make_reward_plot.py"
@@ -376,8 +491,13 @@ def test_reward_plot_script_draws_a_png_from_a_sidecar(run_dir: Path, tmp_path: 
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     out = tmp_path / "plot.png"
-    assert module.main([str(run_dir), "--out", str(out), "--recording", "eval_900", "--episode", "1"]) == 0
+    assert (
+        module.main([str(run_dir), "--out", str(out), "--recording", "eval_900", "--episode", "1"])
+        == 0
+    )
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
-    assert module.pick_trace(run_dir, None, 0).label == "eval 20000 steps / episode 1"  # newest: eval_10000
+    assert (
+        module.pick_trace(run_dir, None, 0).label == "eval 20000 steps / episode 1"
+    )  # newest: eval_10000
     assert module.main([str(run_dir), "--out", str(out), "--episode", "7"]) == 2
     assert "out of range" in capsys.readouterr().err

@@ -7,9 +7,9 @@ train a 3 x 64 net (the default
 3 x 256 is ~8x slower on these CPUs and is timed in benchmarks/reward_speed.py).
 """
 
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 import pytest
@@ -17,9 +17,19 @@ import torch
 from torch import nn
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig, masked_returns
+from custom_behaviors.reward_learning.reward_model import (
+    RewardModel,
+    RewardModelConfig,
+    masked_returns,
+)
 from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
-from custom_behaviors.reward_learning.synthetic_scores import ACTION_DIM, STATE_DIM, SyntheticProblem, make_problem, train_and_judge
+from custom_behaviors.reward_learning.synthetic_scores import (
+    ACTION_DIM,
+    STATE_DIM,
+    SyntheticProblem,
+    make_problem,
+    train_and_judge,
+)
 
 OBS_DIM, ACT_DIM = STATE_DIM, ACTION_DIM
 SMALL = RewardModelConfig(hidden_sizes=(64, 64, 64))
@@ -156,7 +166,9 @@ def test_learned_returns_rank_held_out_trajectories(problem: SyntheticProblem) -
 
 
 @pytest.mark.slow
-def test_adaptive_labels_lose_less_to_noisy_scores_than_hard_ones(problem: SyntheticProblem) -> None:
+def test_adaptive_labels_lose_less_to_noisy_scores_than_hard_ones(
+    problem: SyntheticProblem,
+) -> None:
     # Noise as in the paper's robustness study: s' ~ N(s, 0.8), in steps of 0.5, clipped.
     noisy = problem.noisy_scores(0.8, seed=2)
     tau = {

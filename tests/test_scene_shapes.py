@@ -14,8 +14,12 @@ from tests.scripted_presses import tip_press
 
 def _collision_center(client: Any, body: int, link: int) -> tuple[np.ndarray, tuple[float, ...]]:
     """World centre and PyBullet's dimensions of a body link's one collision shape (unrotated)."""
-    (_, _, _, dimensions, _, local_position, _), = client.getCollisionShapeData(body, link)
-    frame = client.getBasePositionAndOrientation(body)[0] if link == -1 else client.getLinkState(body, link, computeForwardKinematics=True)[0]
+    ((_, _, _, dimensions, _, local_position, _),) = client.getCollisionShapeData(body, link)
+    frame = (
+        client.getBasePositionAndOrientation(body)[0]
+        if link == -1
+        else client.getLinkState(body, link, computeForwardKinematics=True)[0]
+    )
     return np.add(frame, local_position), tuple(dimensions)
 
 
@@ -31,7 +35,9 @@ def test_push_button_shapes_are_the_bodies_it_loaded_at_every_step(env: Any) -> 
         observations.append(observation)
         actions.append(action)
         infos.append(info)
-        sim_centers.append([_collision_center(client, bodies["button"], link)[0] for link in (-1, 0)])
+        sim_centers.append(
+            [_collision_center(client, bodies["button"], link)[0] for link in (-1, 0)]
+        )
     episode = EpisodeRecord.from_steps(observations, actions, infos)
     assert episode.press_depth.max() > 0.005  # the cap really moved
     sim_centers = np.array(sim_centers)
@@ -58,7 +64,15 @@ def test_push_button_shapes_are_the_bodies_it_loaded_at_every_step(env: Any) -> 
 def test_shapes_round_trip_through_json_and_bad_ones_are_refused() -> None:
     shapes = (
         SceneShape("table", "box", (0.5, 0.5, 0.1), (0.0, 0.0, -0.1), (1, 2, 3)),
-        SceneShape("cap", "cylinder", (0.02, 0.01), (0.0, 0.0, -0.005), (4, 5, 6), anchor="button_position", sink="press_depth"),
+        SceneShape(
+            "cap",
+            "cylinder",
+            (0.02, 0.01),
+            (0.0, 0.0, -0.005),
+            (4, 5, 6),
+            anchor="button_position",
+            sink="press_depth",
+        ),
     )
     assert shapes_from_json(shapes_to_json(shapes)) == shapes
     with pytest.raises(ValueError, match="kind 'sphere'"):

@@ -6,8 +6,14 @@ from custom_behaviors.training.schedule import ScoringSchedule
 
 
 def _schedule(budget: int = 100) -> ScoringSchedule:
-    return ScoringSchedule(stage1_scores=5, stage1_every=10, stage2_scores=10, stage2_every=100,
-                           stage2_switch=2.5, budget=budget)
+    return ScoringSchedule(
+        stage1_scores=5,
+        stage1_every=10,
+        stage2_scores=10,
+        stage2_every=100,
+        stage2_switch=2.5,
+        budget=budget,
+    )
 
 
 def _rounds(schedule: ScoringSchedule, episodes: int, scores_given: int = 0) -> list[int]:
@@ -21,7 +27,9 @@ def test_stage_1_asks_for_5_of_every_10_episodes() -> None:
     assert [i for i, k in enumerate(asked) if k] == [9, 19, 29] and set(asked) == {0, 5}
 
 
-def test_a_round_below_the_switch_stays_in_stage_1_and_one_at_it_moves_to_stage_2_for_good() -> None:
+def test_a_round_below_the_switch_stays_in_stage_1_and_one_at_it_moves_to_stage_2_for_good() -> (
+    None
+):
     schedule = _schedule()
     schedule.round_scored([2.0, 3.0, 2.4])  # mean 2.47 < 2.5
     assert schedule.stage == 1 and schedule.every == 10

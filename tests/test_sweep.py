@@ -36,14 +36,25 @@ batch_size = 32
 net_width = 32
 reward_updates = 5
 """
-GOOD = TINY_BASE + """total_steps = 1000
+GOOD = (
+    TINY_BASE
+    + """total_steps = 1000
 [grid]
 label_mode = ["adaptive", "hard"]
 [seeds]
 values = [0]
 """
-RUN_FILES = ("config.json", "metrics.jsonl", "scores.sqlite", "model.zip", "reward_model.pt",
-             "checkpoint/agent.zip", "checkpoint/replay_buffer.pkl", "checkpoint/state.json")
+)
+RUN_FILES = (
+    "config.json",
+    "metrics.jsonl",
+    "scores.sqlite",
+    "model.zip",
+    "reward_model.pt",
+    "checkpoint/agent.zip",
+    "checkpoint/replay_buffer.pkl",
+    "checkpoint/state.json",
+)
 
 
 def write_spec(tmp_path: Path, text: str, name: str = "spec.toml") -> Path:
@@ -68,8 +79,10 @@ def changed(old: str, new: str) -> str:
 BAD_SPECS = [
     (GOOD + "[extra]\nx = 1\n", "unknown section [extra]"),
     (changed("reward_updates", "reward_update"), "base.reward_update: unknown setting"),
-    (changed("label_mode =", "label_mood ="),
-     "grid.label_mood: unknown setting 'label_mood'; did you mean 'label_mode'?"),
+    (
+        changed("label_mode =", "label_mood ="),
+        "grid.label_mood: unknown setting 'label_mood'; did you mean 'label_mode'?",
+    ),
     (changed('"hard"]', '"fuzzy"]'), "grid.label_mode[1]: --label-mode 'fuzzy': expected one of"),
     (changed("= 1000", '= "lots"'), "base.total_steps = 'lots': expected an integer"),
     (changed("= 1000", "= -5"), "base.total_steps: --total-steps -5: expected a positive number"),
@@ -85,23 +98,25 @@ BAD_SPECS = [
 
 @pytest.mark.parametrize(("text", "expected"), BAD_SPECS)
 def test_bad_specs_are_refused_naming_the_key_with_nothing_written(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str], no_ray_start: None, text: str,
-        expected: str) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], no_ray_start: None, text: str, expected: str
+) -> None:
     out = tmp_path / "out"
     assert main(["sweep", str(write_spec(tmp_path, text)), "--out", str(out)]) == 2
     assert expected in capsys.readouterr().err
     assert not out.exists()
 
 
-@pytest.mark.parametrize("spec", sorted((ROOT / "benchmarks" / "sweeps").glob("*.toml")),
-                         ids=lambda path: path.name)
+@pytest.mark.parametrize(
+    "spec", sorted((ROOT / "benchmarks" / "sweeps").glob("*.toml")), ids=lambda path: path.name
+)
 def test_the_benchmark_specs_are_valid(spec: Path) -> None:
     trials = load_spec(spec).trials()
     assert len(trials) >= 10 and len({trial.name for trial in trials}) == len(trials)
 
 
 def test_an_out_folder_of_another_spec_is_refused(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str], no_ray_start: None) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], no_ray_start: None
+) -> None:
     out = tmp_path / "out"
     first = write_spec(tmp_path, GOOD, "first.toml")
     write_sweep(out, parse_spec({"base": {}, "grid": {}, "seeds": {"values": [0]}}), first)
@@ -114,8 +129,8 @@ def test_an_out_folder_of_another_spec_is_refused(
 
 
 def test_without_ray_the_sweep_says_how_to_install_it(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str],
-        monkeypatch: pytest.MonkeyPatch) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
     monkeypatch.setitem(sys.modules, "ray.tune", None)
     out = tmp_path / "out"
@@ -135,19 +150,28 @@ def fake_trial(path: Path, evals: list[tuple[int, int, float]], finished: bool) 
     scores used, style success) per evaluation; a finished one has tip_vertical's figure cached."""
     run = RunDirectory.create(path, TrainConfig(teacher="side_press"))
     for steps, scores, style in evals:
-        run.log("eval", env_steps=steps, scores_used=scores, wall_seconds=steps / 10,
-                teacher="side_press", success=style, style_success=style, teacher_score=5.0)
+        run.log(
+            "eval",
+            env_steps=steps,
+            scores_used=scores,
+            wall_seconds=steps / 10,
+            teacher="side_press",
+            success=style,
+            style_success=style,
+            teacher_score=5.0,
+        )
     if finished:
         steps, scores, style = evals[-1]
         run.log("summary", env_steps=steps, scores_used=scores, style_success=style)
         (path / "model.zip").write_bytes(b"")  # never loaded: the cache below answers
-        (path / "cross_eval.json").write_text(json.dumps(
-            {"episodes": 3, "env_steps": steps, "style_success": {"tip_vertical": 0.25}}))
+        (path / "cross_eval.json").write_text(
+            json.dumps({"episodes": 3, "env_steps": steps, "style_success": {"tip_vertical": 0.25}})
+        )
 
 
 def test_the_report_reads_partial_sweeps(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str],
-        monkeypatch: pytest.MonkeyPatch) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     for module in (cross_check, report):  # the teachers the fake caches cover
         monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
     out = tmp_path / "out"
@@ -164,8 +188,10 @@ def test_the_report_reads_partial_sweeps(
     rows = {row[0]: " ".join(row[1:]) for row in table_rows(text)}
     # finished, reached 90%, then at the first 90%: env steps, scores used, wall s; then the final
     # style success judged by side_press (the runs' own final evaluations) and by tip_vertical
-    assert rows["label_mode=adaptive"] == \
-        "2 of 3 2 of 3 1500 (1000-2000) 10 150 (100-200) 95% (90-100%) 25%"
+    assert (
+        rows["label_mode=adaptive"]
+        == "2 of 3 2 of 3 1500 (1000-2000) 10 150 (100-200) 95% (90-100%) 25%"
+    )
     assert rows["label_mode=hard"] == "0 of 3 0 of 3 - - - - -"
     assert (out / "report.txt").read_text().startswith(text.split("\n\n")[0])
     assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -173,7 +199,8 @@ def test_the_report_reads_partial_sweeps(
 
 @pytest.mark.slow
 def test_a_tiny_sweep_writes_complete_run_directories_and_a_report(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     pytest.importorskip("ray")
     out = tmp_path / "out"
     spec = write_spec(tmp_path, GOOD)
@@ -188,7 +215,9 @@ def test_a_tiny_sweep_writes_complete_run_directories_and_a_report(
         assert [e["env_steps"] for e in run.metrics("eval")] == [500, 1000]
         assert run.metrics("summary")
     assert [row[:3] for row in table_rows(text)] == [
-        ["label_mode=adaptive", "1", "of"], ["label_mode=hard", "1", "of"]]
+        ["label_mode=adaptive", "1", "of"],
+        ["label_mode=hard", "1", "of"],
+    ]
     assert "final side_press" in text and "final tip_vertical" in text
     assert (out / "curves.png").is_file() and (out / "report.txt").is_file()
     # The trials are ordinary runs: `eval` works on one.
@@ -204,17 +233,30 @@ def test_a_tiny_sweep_writes_complete_run_directories_and_a_report(
 
 @pytest.mark.slow
 def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     pytest.importorskip("ray")
     out = tmp_path / "out"
     grid = "[grid]\ntotal_steps = [500, 1500]\n[seeds]\nvalues = [0]\n"
     spec = write_spec(tmp_path, TINY_BASE + grid)
     short, long = (out / "trials" / f"total_steps={n}-seed0" for n in (500, 1500))
-    command = [sys.executable, "-m", "custom_behaviors.cli", "sweep", str(spec), "--out", str(out),
-               "--max-concurrent", "1", "--cross-episodes", "0"]
+    command = [
+        sys.executable,
+        "-m",
+        "custom_behaviors.cli",
+        "sweep",
+        str(spec),
+        "--out",
+        str(out),
+        "--max-concurrent",
+        "1",
+        "--cross-episodes",
+        "0",
+    ]
     # Its own session: the kill takes the driver and the Ray it started, as a killed job would.
-    sweep = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                             start_new_session=True)
+    sweep = subprocess.Popen(
+        command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
     try:
         deadline = time.monotonic() + 150
         while not (RunDirectory(short).metrics("summary") and (long / "checkpoint").is_dir()):
@@ -238,5 +280,7 @@ def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
     run = RunDirectory.open(long)
     assert run.metrics("summary")[-1]["env_steps"] == 1500
     assert [e["env_steps"] for e in run.metrics("eval")][-1] == 1500
-    assert [row[:2] for row in table_rows(text)] == [["total_steps=500", "1"],
-                                                     ["total_steps=1500", "1"]]
+    assert [row[:2] for row in table_rows(text)] == [
+        ["total_steps=500", "1"],
+        ["total_steps=1500", "1"],
+    ]

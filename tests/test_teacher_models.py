@@ -6,15 +6,15 @@ import re
 
 import numpy as np
 import pytest
+from custom_behaviors.teachers.side_press import SidePress
 from scipy.stats import kendalltau
 
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
-from custom_behaviors.teacher_models import Imperfection, ImperfectTeacher, parse_imperfections
 from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.teacher import ScriptedTeacher, Teacher
+from custom_behaviors.teacher_models import Imperfection, ImperfectTeacher, parse_imperfections
 from custom_behaviors.training.config import TrainConfig
-from custom_behaviors.teachers.side_press import SidePress
 from tests.episode_factory import random_wander_episode, side_press_episode, tip_press_episode
 
 
@@ -88,20 +88,23 @@ def test_its_name_says_it_is_noisy_and_satisfied_is_the_wrapped_teachers() -> No
     )
 
 
-@pytest.mark.parametrize(("spec", "message"), [
-    ("gauss:-0.1", "gauss:-0.1 is out of range; expected a variance >= 0"),
-    ("gauss:nan", "gauss:nan is out of range"),
-    ("-0.4", "gauss:-0.4 is out of range"),
-    ("gauss:inf", "gauss:inf is out of range"),
-    ("gauss", "gauss needs a variance >= 0"),
-    ("mistake:1.5", "mistake:1.5 is out of range; expected a probability in 0-1"),
-    ("skip:often", "skip needs a probability in 0-1"),
-    ("myopic:0", "myopic:0 is out of range; expected a discount in (0, 1]"),
-    ("integer:2", "integer takes no number"),
-    ("gaus:0.8", "unknown imperfection 'gaus'; expected gauss, integer, mistake, myopic, skip"),
-    ("integer,myopic:0.9", "myopic rescores the episode, so it comes first"),
-    (True, "expected a spec such as"),
-])
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("gauss:-0.1", "gauss:-0.1 is out of range; expected a variance >= 0"),
+        ("gauss:nan", "gauss:nan is out of range"),
+        ("-0.4", "gauss:-0.4 is out of range"),
+        ("gauss:inf", "gauss:inf is out of range"),
+        ("gauss", "gauss needs a variance >= 0"),
+        ("mistake:1.5", "mistake:1.5 is out of range; expected a probability in 0-1"),
+        ("skip:often", "skip needs a probability in 0-1"),
+        ("myopic:0", "myopic:0 is out of range; expected a discount in (0, 1]"),
+        ("integer:2", "integer takes no number"),
+        ("gaus:0.8", "unknown imperfection 'gaus'; expected gauss, integer, mistake, myopic, skip"),
+        ("integer,myopic:0.9", "myopic rescores the episode, so it comes first"),
+        (True, "expected a spec such as"),
+    ],
+)
 def test_a_bad_spec_is_a_user_error_naming_the_part(spec: object, message: str) -> None:
     with pytest.raises(UserError, match=re.escape(message)):
         parse_imperfections(spec)  # type: ignore[arg-type]
@@ -168,17 +171,32 @@ def test_specs_have_one_spelling_and_a_bare_number_is_gauss() -> None:
     assert TrainConfig(teacher_noise=0.8).teacher_noise == "gauss:0.8"
     assert TrainConfig(teacher_noise="0.8").teacher_noise == "gauss:0.8"
     assert TrainConfig(teacher_noise=0.0).teacher_noise == ""
-    assert TrainConfig(teacher_noise=" gauss:0.40, integer ,mistake:0.1").teacher_noise == "gauss:0.4,integer,mistake:0.1"
-    assert TrainConfig.from_dict({"teacher_noise": 0.8}).teacher_noise == "gauss:0.8"  # old run configs
+    assert (
+        TrainConfig(teacher_noise=" gauss:0.40, integer ,mistake:0.1").teacher_noise
+        == "gauss:0.4,integer,mistake:0.1"
+    )
+    assert (
+        TrainConfig.from_dict({"teacher_noise": 0.8}).teacher_noise == "gauss:0.8"
+    )  # old run configs
 
 
 def test_integer_scores_are_whole_points_rounded_half_to_even() -> None:
     teacher = ImperfectTeacher(Fixed(0.0), "integer", seed=0)
     step = Imperfection("integer")
-    assert [teacher.apply(step, s) for s in (0.0, 0.49, 0.5, 6.5, 7.5, 9.7, 10.0)] == [0, 0, 0, 6, 8, 10, 10]
+    assert [teacher.apply(step, s) for s in (0.0, 0.49, 0.5, 6.5, 7.5, 9.7, 10.0)] == [
+        0,
+        0,
+        0,
+        6,
+        8,
+        10,
+        10,
+    ]
     true = np.random.default_rng(3).uniform(0, 10, 4000)
     rounded = np.array([teacher.apply(step, s) for s in true])
-    assert np.all(rounded == np.round(rounded)) and rounded.mean() == pytest.approx(true.mean(), abs=0.03)
+    assert np.all(rounded == np.round(rounded)) and rounded.mean() == pytest.approx(
+        true.mean(), abs=0.03
+    )
 
 
 def test_gauss_then_integer_gives_whole_points() -> None:
@@ -193,7 +211,9 @@ def test_mistakes_replace_about_e_of_the_scores_by_uniform_draws() -> None:
     wrong = scores[scores != 5.25]
     assert len(wrong) / len(scores) == pytest.approx(0.1, abs=0.01)  # binomial sd 0.0034
     assert wrong.min() >= 0 and wrong.max() <= 10
-    assert wrong.mean() == pytest.approx(5.0, abs=0.3) and wrong.var() == pytest.approx(100 / 12, rel=0.12)
+    assert wrong.mean() == pytest.approx(5.0, abs=0.3) and wrong.var() == pytest.approx(
+        100 / 12, rel=0.12
+    )
 
 
 def test_skips_are_about_p_of_the_answers() -> None:
@@ -207,7 +227,9 @@ def test_myopic_weighs_the_end_of_the_episode_most() -> None:
     steps = len(EPISODE)
     rising, falling = np.linspace(0, 1, steps), np.linspace(1, 0, steps)
     plain = Given(rising).score(EPISODE)
-    assert ImperfectTeacher(Given(rising), "myopic:1", seed=0).score(EPISODE) == pytest.approx(plain)
+    assert ImperfectTeacher(Given(rising), "myopic:1", seed=0).score(EPISODE) == pytest.approx(
+        plain
+    )
     late = ImperfectTeacher(Given(rising), "myopic:0.9", seed=0).score(EPISODE)
     early = ImperfectTeacher(Given(falling), "myopic:0.9", seed=0).score(EPISODE)
     assert late > plain > early
@@ -218,11 +240,15 @@ def test_myopic_weighs_the_end_of_the_episode_most() -> None:
 
 
 def test_myopic_needs_a_scripted_teacher() -> None:
-    with pytest.raises(UserError, match="myopic rescores the per-step intent; teacher 'fixed' has none"):
+    with pytest.raises(
+        UserError, match="myopic rescores the per-step intent; teacher 'fixed' has none"
+    ):
         ImperfectTeacher(Fixed(1.0), "myopic:0.9", seed=0)
 
 
-@pytest.mark.parametrize("spec", ["gauss:0.8", "mistake:0.5", "skip:0.5", "gauss:0.4,integer,mistake:0.2,skip:0.1"])
+@pytest.mark.parametrize(
+    "spec", ["gauss:0.8", "mistake:0.5", "skip:0.5", "gauss:0.4,integer,mistake:0.2,skip:0.1"]
+)
 def test_every_model_is_deterministic_by_seed_and_resumes_from_its_state(spec: str) -> None:
     episodes = [side_press_episode(np.random.default_rng(i)) for i in range(4)]
     teacher = ImperfectTeacher(SidePress(), spec, seed=5)

@@ -154,7 +154,10 @@ def test_the_listing_shows_every_teacher_and_the_broken_ones_with_their_error(
 ) -> None:
     rows = {row.name: row for row in teacher_rows()}
     assert rows["tip_vertical"].loaded and "fingertips" in rows["tip_vertical"].description
-    assert rows["tip_vertical"].source == "custom-behaviors: custom_behaviors.teachers.tip_vertical:TipVertical"
+    assert (
+        rows["tip_vertical"].source
+        == "custom-behaviors: custom_behaviors.teachers.tip_vertical:TipVertical"
+    )
     assert rows["side_press"].loaded and "side" in rows["side_press"].description
     assert (
         rows["good_fake"].loaded

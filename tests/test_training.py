@@ -22,28 +22,64 @@ from custom_behaviors.training.run_directory import RunDirectory
 from custom_behaviors.training.trainer import Trainer
 
 # Small nets and batches keep every run here to seconds; the settings are the real code path.
-TINY = ["--total-steps", "1200", "--warmup-steps", "300", "--eval-every", "600", "--eval-episodes", "2",
-        "--checkpoint-every", "600", "--batch-size", "32", "--net-width", "32", "--reward-updates", "5",
-        "--record-every", "0", "--quiet"]
+TINY = [
+    "--total-steps",
+    "1200",
+    "--warmup-steps",
+    "300",
+    "--eval-every",
+    "600",
+    "--eval-episodes",
+    "2",
+    "--checkpoint-every",
+    "600",
+    "--batch-size",
+    "32",
+    "--net-width",
+    "32",
+    "--reward-updates",
+    "5",
+    "--record-every",
+    "0",
+    "--quiet",
+]
 
 
 def tiny_config(**overrides: object) -> TrainConfig:
-    values = dict(total_steps=1200, warmup_steps=300, eval_every=600, eval_episodes=2, checkpoint_every=600,
-                  batch_size=32, net_width=32, reward_updates=5, record_every=0)
+    values = dict(
+        total_steps=1200,
+        warmup_steps=300,
+        eval_every=600,
+        eval_episodes=2,
+        checkpoint_every=600,
+        batch_size=32,
+        net_width=32,
+        reward_updates=5,
+        record_every=0,
+    )
     values.update(overrides)
     return TrainConfig(**values)
 
 
 @pytest.mark.slow
-def test_train_writes_a_complete_run_directory(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_train_writes_a_complete_run_directory(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     run_dir = tmp_path / "run"
     assert main(["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY]) == 0
     out = capsys.readouterr().out
     assert "style success" in out and "side_press" in out
     run = RunDirectory.open(run_dir)
     assert run.config().teacher == "side_press" and run.config().total_steps == 1200
-    for name in ("model.zip", "reward_model.pt", "scores.sqlite", "metrics.jsonl", "checkpoint/agent.zip",
-                 "checkpoint/replay_buffer.pkl", "checkpoint/state.json"):
+    for name in (
+        "model.zip",
+        "reward_model.pt",
+        "scores.sqlite",
+        "metrics.jsonl",
+        "checkpoint/agent.zip",
+        "checkpoint/replay_buffer.pkl",
+        "checkpoint/state.json",
+    ):
         assert (run_dir / name).is_file(), name
     episodes = run.metrics("episode")
     assert len(episodes) == 12 and [e["episode"] for e in episodes] == list(range(12))
@@ -60,19 +96,41 @@ def test_train_writes_a_complete_run_directory(tmp_path: Path, capsys: pytest.Ca
 
 
 @pytest.mark.slow
-def test_a_finished_run_trains_on_when_its_budget_is_raised(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_finished_run_trains_on_when_its_budget_is_raised(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     run_dir = tmp_path / "run"
     args = [*TINY]
     args[args.index("--total-steps") + 1] = "600"
     assert main(["train", "--teacher", "side_press", "--run-dir", str(run_dir), *args]) == 0
     capsys.readouterr()
     assert main(["train", "--resume", str(run_dir), "--total-steps", "600", "--quiet"]) == 2
-    assert "--total-steps 600 does not extend the run: it has trained 600 env steps" in capsys.readouterr().err
-    assert main(["train", "--resume", str(run_dir), "--total-steps", "1200", "--seed", "3", "--quiet"]) == 2
+    assert (
+        "--total-steps 600 does not extend the run: it has trained 600 env steps"
+        in capsys.readouterr().err
+    )
+    assert (
+        main(["train", "--resume", str(run_dir), "--total-steps", "1200", "--seed", "3", "--quiet"])
+        == 2
+    )
     assert "drop --seed" in capsys.readouterr().err
     assert RunDirectory.open(run_dir).config().total_steps == 600  # refused: nothing changed
 
-    assert main(["train", "--resume", str(run_dir), "--total-steps", "1200", "--max-scores", "50", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "--resume",
+                str(run_dir),
+                "--total-steps",
+                "1200",
+                "--max-scores",
+                "50",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     run = RunDirectory.open(run_dir)
     assert (run.config().total_steps, run.config().max_scores) == (1200, 50)
     assert run.metrics("extended")[0]["env_steps"] == 600
@@ -105,7 +163,21 @@ def test_relabelling_and_the_wrapper_give_the_reward_models_rewards(tmp_path: Pa
 
 @pytest.mark.slow
 def test_td3_trains_through_the_same_path(tmp_path: Path) -> None:
-    assert main(["train", "--teacher", "tip_vertical", "--algorithm", "td3", "--run-dir", str(tmp_path / "td3"), *TINY]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "--teacher",
+                "tip_vertical",
+                "--algorithm",
+                "td3",
+                "--run-dir",
+                str(tmp_path / "td3"),
+                *TINY,
+            ]
+        )
+        == 0
+    )
     run = RunDirectory.open(tmp_path / "td3")
     assert run.metrics("scoring")[0]["reward_num_trajectories"] == 5.0
     assert (tmp_path / "td3" / "model.zip").is_file()
@@ -116,7 +188,10 @@ def test_same_seed_same_run(tmp_path: Path) -> None:
     for name in ("a", "b"):
         config = tiny_config(total_steps=1100, eval_every=1100, checkpoint_every=10_000)
         Trainer(config, RunDirectory.create(tmp_path / name, config), show_progress=False).train()
-    returns = [[e["learned_return"] for e in RunDirectory.open(tmp_path / n).metrics("episode")] for n in "ab"]
+    returns = [
+        [e["learned_return"] for e in RunDirectory.open(tmp_path / n).metrics("episode")]
+        for n in "ab"
+    ]
     assert returns[0] == returns[1]
     evals = [RunDirectory.open(tmp_path / n).metrics("eval")[-1]["teacher_score"] for n in "ab"]
     assert evals[0] == evals[1]
@@ -127,8 +202,11 @@ def test_resume_after_sigkill_keeps_every_score_and_continues(tmp_path: Path) ->
     run_dir = tmp_path / "run"
     args = ["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY]
     args[args.index("--total-steps") + 1] = "4000"
-    child = subprocess.Popen([sys.executable, "-m", "custom_behaviors.cli", *args],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    child = subprocess.Popen(
+        [sys.executable, "-m", "custom_behaviors.cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     scores_path = run_dir / "scores.sqlite"
     deadline = time.time() + 240
     before: list[tuple] = []
@@ -166,12 +244,33 @@ def test_resume_after_sigkill_keeps_every_score_and_continues(tmp_path: Path) ->
 
 
 @pytest.mark.slow
-def test_eval_prints_the_cross_teacher_matrix(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_eval_prints_the_cross_teacher_matrix(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     for teacher in ("side_press", "tip_vertical"):
-        config = tiny_config(teacher=teacher, total_steps=400, warmup_steps=200, eval_every=400, checkpoint_every=10_000)
-        Trainer(config, RunDirectory.create(tmp_path / teacher, config), show_progress=False).train()
+        config = tiny_config(
+            teacher=teacher,
+            total_steps=400,
+            warmup_steps=200,
+            eval_every=400,
+            checkpoint_every=10_000,
+        )
+        Trainer(
+            config, RunDirectory.create(tmp_path / teacher, config), show_progress=False
+        ).train()
     capsys.readouterr()
-    assert main(["eval", str(tmp_path / "side_press"), str(tmp_path / "tip_vertical"), "--episodes", "2"]) == 0
+    assert (
+        main(
+            [
+                "eval",
+                str(tmp_path / "side_press"),
+                str(tmp_path / "tip_vertical"),
+                "--episodes",
+                "2",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "cross-teacher matrix" in out
     matrix = out.split("cross-teacher matrix")[1].splitlines()
@@ -182,12 +281,17 @@ def test_eval_prints_the_cross_teacher_matrix(tmp_path: Path, capsys: pytest.Cap
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--teacher", "no_such_teacher"], "unknown teacher 'no_such_teacher'; installed teachers: side_press, tip_vertical"),
+        (
+            ["--teacher", "no_such_teacher"],
+            "unknown teacher 'no_such_teacher'; installed teachers: side_press, tip_vertical",
+        ),
         (["--max-scores", "-5"], "--max-scores -5: expected 0 or more"),
         (["--total-steps", "0"], "--total-steps 0: expected a positive number"),
     ],
 )
-def test_bad_settings_are_messages(tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], message: str) -> None:
+def test_bad_settings_are_messages(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], message: str
+) -> None:
     assert main(["train", "--run-dir", str(tmp_path / "run"), "--quiet", *args]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
@@ -200,7 +304,9 @@ def test_unknown_label_mode_is_refused_by_argparse(capsys: pytest.CaptureFixture
     assert "invalid choice: 'fuzzy'" in capsys.readouterr().err
 
 
-def test_run_dirs_that_are_not_runs_or_are_damaged(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_run_dirs_that_are_not_runs_or_are_damaged(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["train", "--resume", str(tmp_path / "missing"), "--quiet"]) == 2
     assert "is not a run directory" in capsys.readouterr().err
     damaged = tmp_path / "damaged"
@@ -217,9 +323,9 @@ def test_run_dirs_that_are_not_runs_or_are_damaged(tmp_path: Path, capsys: pytes
     assert (busy / "notes.txt").read_text() == "mine"  # nothing overwritten
 
 
-def test_true_reward_is_the_teachers_per_step_intent(env) -> None:  # noqa: ANN001 (fixture)
-    from custom_behaviors.teacher_models import ImperfectTeacher
+def test_true_reward_is_the_teachers_per_step_intent(env) -> None:
     from custom_behaviors.teacher import load_teacher
+    from custom_behaviors.teacher_models import ImperfectTeacher
     from custom_behaviors.training.rewards import TrueReward
     from tests.scripted_presses import run_episode, side_press
 
@@ -227,16 +333,37 @@ def test_true_reward_is_the_teachers_per_step_intent(env) -> None:  # noqa: ANN0
     episode = run_episode(env, side_press, seed=4)
     # Noise is on scores only: the true reward of a noisy teacher is still the clean intent.
     reward = TrueReward(ImperfectTeacher(teacher, 0.8, seed=0))
-    infos = [{name: getattr(episode, name)[t] for name in (
-        "ee_position", "fingertip_position", "approach_axis", "gripper_x_axis", "gripper_y_axis",
-        "button_position", "press_depth", "fingertip_contact", "side_contact", "is_success",
-        "joint_positions")} | {"touching_links": episode.touching_links[t]} for t in range(len(episode))]
-    per_step = [reward(episode.observations[t], episode.actions[t], infos[t], 0.0) for t in range(len(episode))]
+    infos = [
+        {
+            name: getattr(episode, name)[t]
+            for name in (
+                "ee_position",
+                "fingertip_position",
+                "approach_axis",
+                "gripper_x_axis",
+                "gripper_y_axis",
+                "button_position",
+                "press_depth",
+                "fingertip_contact",
+                "side_contact",
+                "is_success",
+                "joint_positions",
+            )
+        }
+        | {"touching_links": episode.touching_links[t]}
+        for t in range(len(episode))
+    ]
+    per_step = [
+        reward(episode.observations[t], episode.actions[t], infos[t], 0.0)
+        for t in range(len(episode))
+    ]
     np.testing.assert_allclose(per_step, teacher.intent(episode), rtol=1e-9)
 
 
 @pytest.mark.slow
-def test_a_noisy_teacher_is_judged_without_noise_and_resumes_its_noise_and_reward_scaling(tmp_path: Path) -> None:
+def test_a_noisy_teacher_is_judged_without_noise_and_resumes_its_noise_and_reward_scaling(
+    tmp_path: Path,
+) -> None:
     config = tiny_config(teacher_noise=0.8, eval_episodes=1, reward_scaling="standardize")
     trainer = Trainer(config, RunDirectory.create(tmp_path / "run", config), show_progress=False)
     noise_before = trainer.teacher.state_dict()
@@ -250,7 +377,11 @@ def test_a_noisy_teacher_is_judged_without_noise_and_resumes_its_noise_and_rewar
     trainer.close()
     resumed = Trainer.resume(RunDirectory.open(tmp_path / "run"), show_progress=False)
     assert [resumed.teacher.perturb(5.0) for _ in range(8)] == expected
-    assert (resumed.learned.scaling, resumed.learned.offset, resumed.learned.scale) == ("standardize", 0.25, 0.5)
+    assert (resumed.learned.scaling, resumed.learned.offset, resumed.learned.scale) == (
+        "standardize",
+        0.25,
+        0.5,
+    )
     resumed.close()
 
 

@@ -103,7 +103,7 @@ def _log_robot(
     def under_scene(chunk: rr.chunk.Chunk) -> rr.chunk.Chunk:
         path = chunk.entity_path
         if path == own or path.startswith(own + "/"):
-            return chunk.with_entity_path(f"{scene}/robot{path[len(own):]}")
+            return chunk.with_entity_path(f"{scene}/robot{path[len(own) :]}")
         return chunk
 
     rec.send_chunks(tree.stream().drop(content=f"{own}/{unwanted}_geometries/**").map(under_scene))

@@ -36,14 +36,18 @@ class SceneShape:
 
     def __post_init__(self) -> None:
         if self.kind not in _SIZE_LENGTHS:
-            raise ValueError(f"scene shape {self.name!r}: kind {self.kind!r} is not one of {tuple(_SIZE_LENGTHS)}")
+            raise ValueError(
+                f"scene shape {self.name!r}: kind {self.kind!r} is not one of {tuple(_SIZE_LENGTHS)}"
+            )
         if len(self.size) != _SIZE_LENGTHS[self.kind]:
             raise ValueError(
                 f"scene shape {self.name!r}: a {self.kind} takes {_SIZE_LENGTHS[self.kind]} sizes, got {self.size}"
             )
         for role, field in (("anchor", self.anchor), ("sink", self.sink)):
             if field is not None and field not in INFO_FIELDS:
-                raise ValueError(f"scene shape {self.name!r}: {role} {field!r} is not an episode field")
+                raise ValueError(
+                    f"scene shape {self.name!r}: {role} {field!r} is not an episode field"
+                )
 
     def centers(self, episode: EpisodeRecord) -> np.ndarray:
         """(T, 3) centre at each step of `episode`."""
@@ -63,8 +67,14 @@ def shapes_to_json(shapes: Sequence[SceneShape]) -> str:
 def shapes_from_json(text: str) -> tuple[SceneShape, ...]:
     """Shapes written by `shapes_to_json`."""
     return tuple(
-        SceneShape(**{**entry, "size": tuple(entry["size"]), "center": tuple(entry["center"]),
-                      "rgb": tuple(entry["rgb"])})
+        SceneShape(
+            **{
+                **entry,
+                "size": tuple(entry["size"]),
+                "center": tuple(entry["center"]),
+                "rgb": tuple(entry["rgb"]),
+            }
+        )
         for entry in json.loads(text)
     )
 

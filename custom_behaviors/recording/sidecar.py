@@ -43,7 +43,9 @@ class SidecarContents:
     """What one sidecar holds: the traces and what is needed to draw the robot again."""
 
     traces: tuple[EpisodeTrace, ...]
-    scene_model: SceneModel  # its URDF is a file that exists now (rewritten from the stored text if needed)
+    scene_model: (
+        SceneModel  # its URDF is a file that exists now (rewritten from the stored text if needed)
+    )
     application_id: str
 
 
@@ -139,7 +141,9 @@ def load_sidecar(path: Path) -> SidecarContents:
             joint_names=tuple(str(name) for name in stored["joint_names"]),
             robot_base_position=stored["robot_base_position"],
             # Sidecars written before tasks described their shapes draw the arm alone.
-            task_shapes=shapes_from_json(str(stored["task_shapes"])) if "task_shapes" in stored else (),
+            task_shapes=shapes_from_json(str(stored["task_shapes"]))
+            if "task_shapes" in stored
+            else (),
         ),
         application_id=str(stored["application_id"]),
     )

@@ -145,8 +145,11 @@ def view_run(
     else:
         meshes = robot_meshes
     view_path = write_recording(
-        recordings_dir(run_dir) / f"{VIEW_NAME}.rrd", traces, contents.scene_model,
-        contents.application_id, meshes,
+        recordings_dir(run_dir) / f"{VIEW_NAME}.rrd",
+        traces,
+        contents.scene_model,
+        contents.application_id,
+        meshes,
     )
     arguments = (traces, contents.scene_model, meshes)
     if mode == "save":

@@ -47,10 +47,18 @@ def send_traces(
     for root, trace in traces:
         steps = np.arange(1, len(trace.episode) + 1)
         log_series(
-            rec, root, trace.label, trace.teacher, trace.episode, trace.learned_reward,
-            trace.intent, steps,
+            rec,
+            root,
+            trace.label,
+            trace.teacher,
+            trace.episode,
+            trace.learned_reward,
+            trace.intent,
+            steps,
         )
-        log_arm_scene(rec, root, trace.episode, trace.learned_reward, steps, scene_model, robot_meshes)
+        log_arm_scene(
+            rec, root, trace.episode, trace.learned_reward, steps, scene_model, robot_meshes
+        )
 
 
 def write_recording(
@@ -114,11 +122,12 @@ def record_episodes(
         check_trace(trace)
     path = Path(path)
     scene_model = SceneModel(
-        str(urdf_path), tuple(joint_names), np.asarray(robot_base_position, dtype=np.float64),
+        str(urdf_path),
+        tuple(joint_names),
+        np.asarray(robot_base_position, dtype=np.float64),
         tuple(task_shapes),
     )
     rooted = [(trace_root(path.stem, index), trace) for index, trace in enumerate(traces)]
     write_recording(path, rooted, scene_model, application_id, robot_meshes)
     save_sidecar(sidecar_path(path), traces, scene_model, application_id)
     return path
-

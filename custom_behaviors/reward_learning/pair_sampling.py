@@ -14,7 +14,8 @@ Generator passed in, all giving i != j:
 
 from __future__ import annotations
 
-from typing import Callable, Literal, get_args
+from collections.abc import Callable
+from typing import Literal, get_args
 
 import numpy as np
 

@@ -11,9 +11,10 @@ Trajectories of different lengths are padded and masked; padding never changes a
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, fields
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import torch
@@ -23,11 +24,23 @@ from custom_behaviors.errors import UserError
 from custom_behaviors.reward_learning.labels import label_pairs
 from custom_behaviors.reward_learning.pair_sampling import sample_pairs
 from custom_behaviors.reward_learning.reward_net import (
-    REWARD_INPUTS, RewardInput, RewardModelConfig, RewardNet, masked_returns, pad_steps,
+    REWARD_INPUTS,
+    RewardInput,
+    RewardModelConfig,
+    RewardNet,
+    masked_returns,
+    pad_steps,
 )
 from custom_behaviors.reward_learning.scoring_records import ScoredSet
 
-__all__ = ["REWARD_INPUTS", "RewardInput", "RewardModel", "RewardModelConfig", "RewardNet", "masked_returns"]
+__all__ = [
+    "REWARD_INPUTS",
+    "RewardInput",
+    "RewardModel",
+    "RewardModelConfig",
+    "RewardNet",
+    "masked_returns",
+]
 
 _FORMAT_NAME = "custom-behaviors reward model"
 _FORMAT_VERSION = 1
@@ -120,7 +133,9 @@ class RewardModel:
             candidate_factor=cfg.entropy_candidate_factor,
         ).reshape(num_steps, cfg.batch_size, 2)
         labels = label_pairs(
-            scored.scores[pairs[..., 0]], scored.scores[pairs[..., 1]], cfg.label_mode,
+            scored.scores[pairs[..., 0]],
+            scored.scores[pairs[..., 1]],
+            cfg.label_mode,
             cfg.label_constants,
         )
         labels_t = torch.from_numpy(labels.astype(np.float32))
@@ -215,7 +230,7 @@ class RewardModel:
         }
 
     @classmethod
-    def from_state_dict(cls, state: dict[str, Any]) -> "RewardModel":
+    def from_state_dict(cls, state: dict[str, Any]) -> RewardModel:
         """The model `state_dict()` described."""
         if not isinstance(state, dict) or state.get("format") != _FORMAT_NAME:
             raise UserError("not a custom-behaviors reward model checkpoint")
@@ -238,7 +253,7 @@ class RewardModel:
         torch.save(self.state_dict(), Path(path))
 
     @classmethod
-    def load(cls, path: str | Path) -> "RewardModel":
+    def load(cls, path: str | Path) -> RewardModel:
         """Read a model written by `save`."""
         path = Path(path)
         if not path.is_file():

@@ -6,8 +6,9 @@ lies in [-1, 1] and a trajectory's return is the sum over its real (unpadded) st
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal, Sequence, get_args
+from typing import Literal, get_args
 
 import numpy as np
 import torch

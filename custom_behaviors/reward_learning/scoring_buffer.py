@@ -15,20 +15,30 @@ from __future__ import annotations
 import json
 import sqlite3
 import time
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from types import TracebackType
-from typing import Any, Iterator, Mapping
+from typing import Any
 
 import numpy as np
 
 from custom_behaviors.errors import UserError
 from custom_behaviors.reward_learning.scoring_records import (
-    FORMAT_NAME, FORMAT_VERSION, LATEST, SCHEMA, ScoredSet, ScoreEvent, Trajectory, as_steps, decode,
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    LATEST,
+    SCHEMA,
+    ScoredSet,
+    ScoreEvent,
+    Trajectory,
+    as_steps,
+    decode,
 )
 from custom_behaviors.teacher import validate_score
 
-__all__ = ["ScoredSet", "ScoreEvent", "ScoringBuffer", "Trajectory"]
+__all__ = ["ScoreEvent", "ScoredSet", "ScoringBuffer", "Trajectory"]
+
 
 class ScoringBuffer:
     """The scoring buffer D in one SQLite file; a new file is created, an existing one reopened.
@@ -189,20 +199,24 @@ class ScoringBuffer:
 
     # Scores
 
-    def _append_event(
-        self, traj_id: int, score: object, teacher: str, *, revising: bool
-    ) -> None:
+    def _append_event(self, traj_id: int, score: object, teacher: str, *, revising: bool) -> None:
         if not isinstance(teacher, str) or not teacher:
             raise UserError(f"a score needs the name of the teacher who gave it, got {teacher!r}")
         value = validate_score(teacher, score)
         with self._transaction():
-            if self._conn.execute(
-                "SELECT 1 FROM trajectories WHERE id = ?", (int(traj_id),)
-            ).fetchone() is None:
+            if (
+                self._conn.execute(
+                    "SELECT 1 FROM trajectories WHERE id = ?", (int(traj_id),)
+                ).fetchone()
+                is None
+            ):
                 raise self._unknown(traj_id)
-            answered = self._conn.execute(
-                "SELECT 1 FROM score_events WHERE trajectory_id = ? LIMIT 1", (int(traj_id),)
-            ).fetchone() is not None
+            answered = (
+                self._conn.execute(
+                    "SELECT 1 FROM score_events WHERE trajectory_id = ? LIMIT 1", (int(traj_id),)
+                ).fetchone()
+                is not None
+            )
             if answered and not revising:
                 raise UserError(
                     f"trajectory {traj_id} already has an answer; use revise_score to change it"
@@ -231,9 +245,12 @@ class ScoringBuffer:
 
     def history(self, traj_id: int) -> list[ScoreEvent]:
         """Every answer about `traj_id`, oldest first; the last one is current."""
-        if self._conn.execute(
-            "SELECT 1 FROM trajectories WHERE id = ?", (int(traj_id),)
-        ).fetchone() is None:
+        if (
+            self._conn.execute(
+                "SELECT 1 FROM trajectories WHERE id = ?", (int(traj_id),)
+            ).fetchone()
+            is None
+        ):
             raise self._unknown(traj_id)
         rows = self._conn.execute(
             "SELECT seq, trajectory_id, teacher, score, timestamp FROM score_events "
@@ -287,7 +304,7 @@ class ScoringBuffer:
         """Close the file; every committed answer is already on disk."""
         self._conn.close()
 
-    def __enter__(self) -> "ScoringBuffer":
+    def __enter__(self) -> ScoringBuffer:
         return self
 
     def __exit__(

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from custom_behaviors.teacher_models import SCORE_STEP
 from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
 from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
 from custom_behaviors.teacher import SCORE_MAX, SCORE_MIN
+from custom_behaviors.teacher_models import SCORE_STEP
 
 STATE_DIM = 8
 ACTION_DIM = 2  # the trajectories carry zero actions, so state_action models run too
@@ -63,13 +63,19 @@ def make_problem(num_train: int = 100, num_test: int = 200, seed: int = 0) -> Sy
     returns = np.array([np.tanh(states @ weights).sum() for states in trajectories])
     scores = 10 * (returns - returns.min()) / (returns.max() - returns.min())
     return SyntheticProblem(
-        trajectories[:num_train], trajectories[num_train:], returns[:num_train],
-        returns[num_train:], scores[:num_train],
+        trajectories[:num_train],
+        trajectories[num_train:],
+        returns[:num_train],
+        returns[num_train:],
+        scores[:num_train],
     )
 
 
 def train_and_judge(
-    problem: SyntheticProblem, scores: np.ndarray, config: RewardModelConfig, steps: int,
+    problem: SyntheticProblem,
+    scores: np.ndarray,
+    config: RewardModelConfig,
+    steps: int,
     update_seed: int = 1,
 ) -> tuple[float, dict[str, float]]:
     """Train a fresh model on `scores` for `steps` gradient steps; its fidelity and update stats."""

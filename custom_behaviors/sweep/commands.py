@@ -18,33 +18,48 @@ CROSS_EPISODES = 20  # episodes of each finished trial's final model per other t
 def add_sweep_commands(subparsers: Any) -> None:
     """Add `sweep` and `sweep-report` to the CLI's subparsers."""
     sweep = subparsers.add_parser(
-        "sweep", help="train a grid of settings x seeds on Ray Tune, then report",
+        "sweep",
+        help="train a grid of settings x seeds on Ray Tune, then report",
         description="Each trial is an ordinary run directory under OUT/trials/. Started again "
-                    "with the same --out, a sweep keeps finished trials and resumes the others.")
-    sweep.add_argument("spec", type=Path, metavar="SPEC.toml",
-                       help="[base], [grid] and [seeds] of the sweep")
-    sweep.add_argument("--address",
-                       help="join this Ray cluster (HEAD:6379) instead of starting Ray here")
-    sweep.add_argument("--max-concurrent", type=int, metavar="N",
-                       help="trials at a time (default: one per core here; with --address, "
-                            "as many as the cluster fits)")
-    sweep.add_argument("--out", type=Path, metavar="DIR",
-                       help="the sweep's folder (default: sweeps/SPEC-NAME)")
+        "with the same --out, a sweep keeps finished trials and resumes the others.",
+    )
+    sweep.add_argument(
+        "spec", type=Path, metavar="SPEC.toml", help="[base], [grid] and [seeds] of the sweep"
+    )
+    sweep.add_argument(
+        "--address", help="join this Ray cluster (HEAD:6379) instead of starting Ray here"
+    )
+    sweep.add_argument(
+        "--max-concurrent",
+        type=int,
+        metavar="N",
+        help="trials at a time (default: one per core here; with --address, "
+        "as many as the cluster fits)",
+    )
+    sweep.add_argument(
+        "--out", type=Path, metavar="DIR", help="the sweep's folder (default: sweeps/SPEC-NAME)"
+    )
     _add_cross_episodes(sweep)
     sweep.set_defaults(handler=_sweep)
 
     report = subparsers.add_parser(
-        "sweep-report", help="the table and learning curves of a sweep, finished or not")
+        "sweep-report", help="the table and learning curves of a sweep, finished or not"
+    )
     report.add_argument("dir", type=Path, metavar="DIR", help="a sweep's --out folder")
     _add_cross_episodes(report)
     report.set_defaults(handler=_sweep_report)
 
 
 def _add_cross_episodes(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--cross-episodes", type=int, default=CROSS_EPISODES, metavar="N",
-                        help="episodes to judge each finished trial's final model by the other "
-                             "installed teachers, cached in the trial (0: only its own teacher; "
-                             f"default: {CROSS_EPISODES})")
+    parser.add_argument(
+        "--cross-episodes",
+        type=int,
+        default=CROSS_EPISODES,
+        metavar="N",
+        help="episodes to judge each finished trial's final model by the other "
+        "installed teachers, cached in the trial (0: only its own teacher; "
+        f"default: {CROSS_EPISODES})",
+    )
 
 
 def _check_counts(args: argparse.Namespace) -> None:
@@ -79,7 +94,7 @@ def _sweep_report(args: argparse.Namespace) -> int:
     try:
         import matplotlib  # noqa: F401
     except ImportError:
-        raise UserError("sweep-report needs matplotlib: pip install -e \".[sweep]\"") from None
+        raise UserError('sweep-report needs matplotlib: pip install -e ".[sweep]"') from None
     _print_report(args.dir, args.cross_episodes)
     return 0
 

@@ -74,6 +74,12 @@ def cross_style_success(path: Path, episodes: int) -> dict[str, float]:
         env.close()
         for name in missing:
             figures[name] = judge(records, registry.load("teachers", name)()).style_success
-        layout.write_json(path / CACHE, {"episodes": episodes, "style_success": figures,
-                                         "env_steps": summaries[-1]["env_steps"]})
+        layout.write_json(
+            path / CACHE,
+            {
+                "episodes": episodes,
+                "style_success": figures,
+                "env_steps": summaries[-1]["env_steps"],
+            },
+        )
     return {**figures, own[0]: own[1]}

@@ -31,8 +31,12 @@ def seed_band(runs: Sequence[Sequence[dict[str, Any]]], x_key: str) -> tuple[np.
     with np.errstate(all="ignore"):
         counted = ~np.all(np.isnan(values), axis=0)
         values = values[:, counted]
-        return (xs[counted], np.nanmedian(values, axis=0), np.nanmin(values, axis=0),
-                np.nanmax(values, axis=0))
+        return (
+            xs[counted],
+            np.nanmedian(values, axis=0),
+            np.nanmin(values, axis=0),
+            np.nanmax(values, axis=0),
+        )
 
 
 def plot_curves(settings: dict[str, Sequence[Sequence[dict[str, Any]]]], path: Path) -> None:

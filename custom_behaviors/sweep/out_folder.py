@@ -29,8 +29,10 @@ def check_out(out: Path, spec: SweepSpec, source: Path) -> None:
     if not out.is_dir() or not any(out.iterdir()):
         return
     if not (out / SWEEP_FILE).is_file():
-        raise UserError(f"--out {out}: the folder is not empty and holds no {SWEEP_FILE}, so it is "
-                        "not a sweep; give an empty or new folder")
+        raise UserError(
+            f"--out {out}: the folder is not empty and holds no {SWEEP_FILE}, so it is "
+            "not a sweep; give an empty or new folder"
+        )
     held, given = read_sweep(out)["spec"], spec.to_dict()
     if held != given:
         changed = sorted(key for key in set(held) | set(given) if held.get(key) != given.get(key))
@@ -43,8 +45,10 @@ def check_out(out: Path, spec: SweepSpec, source: Path) -> None:
 
 def write_sweep(out: Path, spec: SweepSpec, source: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    trials = [{"name": t.name, "setting": t.setting, "seed": t.seed, "settings": t.settings}
-              for t in spec.trials()]
+    trials = [
+        {"name": t.name, "setting": t.setting, "seed": t.seed, "settings": t.settings}
+        for t in spec.trials()
+    ]
     values = {"source": str(source), "spec": spec.to_dict(), "trials": trials}
     layout.write_json(out / SWEEP_FILE, values)
 

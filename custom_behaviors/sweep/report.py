@@ -79,18 +79,29 @@ def spread(values: Sequence[float], unit: str = "", percent: bool = False) -> st
 def table(results: Sequence[SettingResult]) -> str:
     teachers = installed_teachers()
     teachers += sorted({t for r in results for t in r.final} - set(teachers))
-    header = ("setting", "finished", f"reached {STYLE_TARGET:.0%}", "env steps", "scores used",
-              "wall s", *[f"final {t}" for t in teachers])
+    header = (
+        "setting",
+        "finished",
+        f"reached {STYLE_TARGET:.0%}",
+        "env steps",
+        "scores used",
+        "wall s",
+        *[f"final {t}" for t in teachers],
+    )
     rows = []
     for r in results:
         firsts = r.first_success
-        rows.append((
-            r.name, f"{r.finished} of {r.seeds}", f"{len(firsts)} of {r.seeds}",
-            spread([row["env_steps"] for row in firsts]),
-            spread([row["scores_used"] for row in firsts]),
-            spread([row["wall_seconds"] for row in firsts]),
-            *[spread(r.final.get(t, []), percent=True) for t in teachers],
-        ))
+        rows.append(
+            (
+                r.name,
+                f"{r.finished} of {r.seeds}",
+                f"{len(firsts)} of {r.seeds}",
+                spread([row["env_steps"] for row in firsts]),
+                spread([row["scores_used"] for row in firsts]),
+                spread([row["wall_seconds"] for row in firsts]),
+                *[spread(r.final.get(t, []), percent=True) for t in teachers],
+            )
+        )
     return format_table(header, rows)
 
 
@@ -100,11 +111,13 @@ def write_report(out: Path, cross_episodes: int) -> tuple[str, Path, Path]:
 
     results = collect(out, cross_episodes)
     text = table(results)
-    note = (f"reached {STYLE_TARGET:.0%}: seeds with an evaluation at >= {STYLE_TARGET:.0%} style "
-            "success; env steps, scores used, wall s: at the first such evaluation, median "
-            "(min-max) over those seeds; final T: style success of the final model judged by "
-            "teacher T, over finished seeds (its own teacher: the run's final evaluation; the "
-            f"others: {cross_episodes} episodes)")
+    note = (
+        f"reached {STYLE_TARGET:.0%}: seeds with an evaluation at >= {STYLE_TARGET:.0%} style "
+        "success; env steps, scores used, wall s: at the first such evaluation, median "
+        "(min-max) over those seeds; final T: style success of the final model judged by "
+        "teacher T, over finished seeds (its own teacher: the run's final evaluation; the "
+        f"others: {cross_episodes} episodes)"
+    )
     report, curves = Path(out) / REPORT_FILE, Path(out) / CURVES_FILE
     report.write_text(f"{text}\n\n{textwrap.fill(note, 100)}\n")
     plot_curves({r.name: r.evaluations for r in results}, curves)

@@ -33,8 +33,10 @@ def require_ray() -> None:
         except ImportError:
             missing.append(module.split(".")[0])
     if missing:
-        raise UserError(f"sweeps need {' and '.join(missing)}, which are not installed; "
-                        "install the sweep extra: pip install -e \".[sweep]\"")
+        raise UserError(
+            f"sweeps need {' and '.join(missing)}, which are not installed; "
+            'install the sweep extra: pip install -e ".[sweep]"'
+        )
 
 
 def check_address(address: str | None) -> None:
@@ -48,8 +50,10 @@ def check_address(address: str | None) -> None:
     try:
         socket.create_connection((host, int(port)), timeout=CONNECT_TIMEOUT_S).close()
     except OSError as error:
-        raise UserError(f"--address {address}: no Ray head answers there ({error}); start one "
-                        "with `ray start --head` on that machine and give HEAD:6379") from None
+        raise UserError(
+            f"--address {address}: no Ray head answers there ({error}); start one "
+            "with `ray start --head` on that machine and give HEAD:6379"
+        ) from None
 
 
 def start_ray(address: str | None) -> None:
@@ -66,8 +70,10 @@ def start_ray(address: str | None) -> None:
     try:
         ray.init(address=address, **quiet)
     except (ConnectionError, RuntimeError, ValueError) as error:
-        raise UserError(f"--address {address}: could not join a Ray cluster there ({error}); "
-                        "start one with `ray start --head` and give HEAD:6379") from None
+        raise UserError(
+            f"--address {address}: could not join a Ray cluster there ({error}); "
+            "start one with `ray start --head` and give HEAD:6379"
+        ) from None
 
 
 def result_line(name: str, path: Path) -> str:
@@ -76,9 +82,11 @@ def result_line(name: str, path: Path) -> str:
     if not summaries:
         return f"{name}: no summary"
     s = summaries[-1]
-    return (f"{name}: style success {s['style_success']:.0%}, success {s['success']:.0%}, "
-            f"teacher score {s['teacher_score']:.1f}, {s['env_steps']} env steps, "
-            f"{s['scores_used']} scores, {s['wall_seconds']:.0f} s")
+    return (
+        f"{name}: style success {s['style_success']:.0%}, success {s['success']:.0%}, "
+        f"teacher score {s['teacher_score']:.1f}, {s['env_steps']} env steps, "
+        f"{s['scores_used']} scores, {s['wall_seconds']:.0f} s"
+    )
 
 
 def _progress_callback(total: int, done: int, out: Path) -> Any:
@@ -117,13 +125,19 @@ def _trial_cpus(config: dict[str, Any]) -> dict[str, float]:
     return {"cpu": config["trial"]["settings"]["threads"]}
 
 
-def run_sweep(trials: list[Trial], out: Path, address: str | None, max_concurrent: int | None,
-              cross_episodes: int) -> list[str]:
+def run_sweep(
+    trials: list[Trial],
+    out: Path,
+    address: str | None,
+    max_concurrent: int | None,
+    cross_episodes: int,
+) -> list[str]:
     """Run every unfinished trial; returns the names of those that failed."""
     pending = [trial for trial in trials if not is_finished(trial_path(out, trial.name))]
     done = len(trials) - len(pending)
-    print(f"sweep: {len(trials)} trials, {done} already finished, {len(pending)} to run",
-          flush=True)
+    print(
+        f"sweep: {len(trials)} trials, {done} already finished, {len(pending)} to run", flush=True
+    )
     if not pending:
         return []
     threads = max(trial.settings["threads"] for trial in trials)
@@ -146,7 +160,8 @@ def run_sweep(trials: list[Trial], out: Path, address: str | None, max_concurren
             run_config=tune.RunConfig(
                 name=time.strftime("sweep-%Y%m%d-%H%M%S"),
                 storage_path=str((out / TUNE_FOLDER).resolve()),
-                verbose=0, callbacks=[_progress_callback(len(trials), done, out)],
+                verbose=0,
+                callbacks=[_progress_callback(len(trials), done, out)],
             ),
         )
         results = tuner.fit()

@@ -103,10 +103,11 @@ def parse_spec(raw: dict[str, Any]) -> SweepSpec:
     for section in SECTIONS:
         if not isinstance(raw.get(section, {}), dict):
             raise UserError(f"{section} must be a table [{section}], not {raw[section]!r}")
-    base = {key: _checked(f"base.{key}", key, value)
-            for key, value in raw.get("base", {}).items()}
-    grid = {key: _checked_list(f"grid.{key}", key, values)
-            for key, values in raw.get("grid", {}).items()}
+    base = {key: _checked(f"base.{key}", key, value) for key, value in raw.get("base", {}).items()}
+    grid = {
+        key: _checked_list(f"grid.{key}", key, values)
+        for key, values in raw.get("grid", {}).items()
+    }
     seeds = _seeds(raw.get("seeds"))
     spec = SweepSpec(base, grid, seeds)
     _check_configs(spec)

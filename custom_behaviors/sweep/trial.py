@@ -37,8 +37,13 @@ def is_finished(path: Path) -> bool:
 
 def payload(out: Path, name: str, settings: dict[str, Any], cross_episodes: int) -> dict[str, Any]:
     """What Tune hands a trial: plain values only, so it pickles to any node of a cluster."""
-    return {"name": name, "run_dir": str(trial_path(out, name).resolve()), "settings": settings,
-            "cross_episodes": cross_episodes, "cwd": os.getcwd()}
+    return {
+        "name": name,
+        "run_dir": str(trial_path(out, name).resolve()),
+        "settings": settings,
+        "cross_episodes": cross_episodes,
+        "cwd": os.getcwd(),
+    }
 
 
 def run_trial(config: dict[str, Any]) -> None:
@@ -72,8 +77,10 @@ def open_trainer(path: Path, config: TrainConfig) -> Any:
     if path.is_dir():
         leftovers = [entry.name for entry in path.iterdir()]
         if set(leftovers) - {"config.partial"}:
-            raise UserError(f"{path} holds {sorted(leftovers)} but no {layout.CONFIG}: not a run "
-                            "directory this sweep made; move it away and start the sweep again")
+            raise UserError(
+                f"{path} holds {sorted(leftovers)} but no {layout.CONFIG}: not a run "
+                "directory this sweep made; move it away and start the sweep again"
+            )
         shutil.rmtree(path)  # killed while writing its config: nothing was trained yet
     return Trainer(config, RunDirectory.create(path, config), show_progress=False)
 

@@ -33,7 +33,9 @@ def algorithm_class(name: str) -> type[OffPolicyAlgorithm]:
         try:
             from sb3_contrib import TQC
         except ImportError:
-            raise UserError("--algorithm tqc needs sb3-contrib: pip install 'custom-behaviors[contrib]'") from None
+            raise UserError(
+                "--algorithm tqc needs sb3-contrib: pip install 'custom-behaviors[contrib]'"
+            ) from None
         return TQC
     raise UserError(f"unknown algorithm {name!r}; expected sac, td3 or tqc")
 
@@ -42,11 +44,21 @@ def make_agent(config: TrainConfig, env: gym.Env | object) -> OffPolicyAlgorithm
     """A fresh agent with the paper's settings (gamma 0.99, tau 0.005, lr 3e-4, batch 256, 256x256)."""
     # Fused Adam: ~10% more env steps per second than SB3's default Adam here (measured on
     # Pendulum, 2 cores; DESIGN.md's speed facts).
-    policy_kwargs = {"net_arch": [config.net_width, config.net_width], "optimizer_kwargs": {"fused": True}}
+    policy_kwargs = {
+        "net_arch": [config.net_width, config.net_width],
+        "optimizer_kwargs": {"fused": True},
+    }
     kwargs = dict(
-        learning_rate=config.learning_rate, buffer_size=config.buffer_size, batch_size=config.batch_size,
-        tau=config.tau, gamma=config.gamma, learning_starts=config.warmup_steps,
-        policy_kwargs=policy_kwargs, seed=config.seed, verbose=0, device="cpu",
+        learning_rate=config.learning_rate,
+        buffer_size=config.buffer_size,
+        batch_size=config.batch_size,
+        tau=config.tau,
+        gamma=config.gamma,
+        learning_starts=config.warmup_steps,
+        policy_kwargs=policy_kwargs,
+        seed=config.seed,
+        verbose=0,
+        device="cpu",
     )
     if config.algorithm == "td3":
         action_dim = env.action_space.shape[0]
@@ -67,7 +79,9 @@ def relabel_replay_buffer(buffer: ReplayBuffer, reward: LearnedReward) -> int:
     if count == 0:
         return 0
     if buffer.optimize_memory_usage:
-        raise UserError("relabelling needs the replay buffer's next_observations; do not optimise its memory")
+        raise UserError(
+            "relabelling needs the replay buffer's next_observations; do not optimise its memory"
+        )
     states = buffer.next_observations[:count, 0]
     buffer.rewards[:count, 0] = reward.predict_rewards(states, buffer.actions[:count, 0])
     return count

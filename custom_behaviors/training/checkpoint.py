@@ -47,7 +47,10 @@ class CheckpointState:
             loop={
                 "episode_index": values["episode_index"],
                 "rng": values["rng"],
-                "schedule": {"stage": values["stage"], "episodes_since_round": values["episodes_since_round"]},
+                "schedule": {
+                    "stage": values["stage"],
+                    "episodes_since_round": values["episodes_since_round"],
+                },
             },
             reward={
                 "trained": values["reward_trained"],

@@ -6,10 +6,10 @@ from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.teacher_models import parse_imperfections
 from custom_behaviors.reward_learning.labels import LABEL_MODES
 from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS
 from custom_behaviors.reward_learning.query_selection import QUERY_SELECTIONS
+from custom_behaviors.teacher_models import parse_imperfections
 from custom_behaviors.training.rewards import REWARD_SCALINGS
 
 ALGORITHMS = ("sac", "td3", "tqc")
@@ -24,15 +24,28 @@ def _setting(default: Any, help: str, choices: tuple[str, ...] | None = None) ->
 class TrainConfig:
     """Everything a run depends on; written resolved to RUN/config.json."""
 
-    teacher: str = _setting("side_press", "teacher: a registered name, package.module:Class or path/file.py:Class")
-    task: str = _setting("push_button", "task: a registered name, package.module:Class or path/file.py:Class")
-    robot: str = _setting("panda", "robot: a registered name, package.module:Class or path/file.py:Class")
+    teacher: str = _setting(
+        "side_press", "teacher: a registered name, package.module:Class or path/file.py:Class"
+    )
+    task: str = _setting(
+        "push_button", "task: a registered name, package.module:Class or path/file.py:Class"
+    )
+    robot: str = _setting(
+        "panda", "robot: a registered name, package.module:Class or path/file.py:Class"
+    )
     seed: int = _setting(0, "seed for the agent, the env, the reward model and query choice")
     total_steps: int = _setting(100_000, "env steps to train for at most")
-    stop_style_success: float = _setting(0.9, "stop once style success (the teacher's `satisfied`; task success for a teacher without one) reaches this at --stop-evaluations evaluations in a row (0: train all --total-steps)")
+    stop_style_success: float = _setting(
+        0.9,
+        "stop once style success (the teacher's `satisfied`; task success for a teacher without one) reaches this at --stop-evaluations evaluations in a row (0: train all --total-steps)",
+    )
     stop_evaluations: int = _setting(2, "evaluations in a row that must reach --stop-style-success")
     max_scores: int = _setting(300, "budget of scores: scoring stops once this many were given")
-    reward: str = _setting("learned", "reward the agent learns on: learned from scores, the teacher's true per-step intent, or the env's sparse success", REWARDS)
+    reward: str = _setting(
+        "learned",
+        "reward the agent learns on: learned from scores, the teacher's true per-step intent, or the env's sparse success",
+        REWARDS,
+    )
     algorithm: str = _setting("sac", "off-policy algorithm (tqc needs sb3-contrib)", ALGORITHMS)
     warmup_steps: int = _setting(1_000, "random-action env steps before the agent learns")
     # Two-stage scoring schedule (paper, section 4.3): frequent small rounds while the agent is
@@ -41,15 +54,30 @@ class TrainConfig:
     stage1_every: int = _setting(10, "stage 1: episodes between scoring rounds")
     stage2_scores: int = _setting(10, "stage 2: trajectories scored per round")
     stage2_every: int = _setting(100, "stage 2: episodes between scoring rounds")
-    stage2_switch: float = _setting(2.5, "switch to stage 2 once a round's mean teacher score reaches this (0-10)")
+    stage2_switch: float = _setting(
+        2.5, "switch to stage 2 once a round's mean teacher score reaches this (0-10)"
+    )
     reward_updates: int = _setting(100, "reward-model gradient steps after each scoring round")
-    reward_input: str = _setting("state", "reward net input: state or state_action", ("state", "state_action"))
+    reward_input: str = _setting(
+        "state", "reward net input: state or state_action", ("state", "state_action")
+    )
     # Not in the paper: measured in benchmarks/README.md ("Reward scaling"); "none" is the paper's.
-    reward_scaling: str = _setting("standardize", "what the agent gets: r_theta standardized by its mean and std over the scored steps at each reward update, or r_theta as it is (the paper's)", REWARD_SCALINGS)
+    reward_scaling: str = _setting(
+        "standardize",
+        "what the agent gets: r_theta standardized by its mean and std over the scored steps at each reward update, or r_theta as it is (the paper's)",
+        REWARD_SCALINGS,
+    )
     label_mode: str = _setting("adaptive", "labels from score pairs", LABEL_MODES)
-    pair_sampling: str = _setting("priority", "how pairs are drawn from scored trajectories", PAIR_SAMPLINGS)
-    query_selection: str = _setting("kmeans", "how trajectories to score are chosen", QUERY_SELECTIONS)
-    teacher_noise: str = _setting("", "imperfections of the teacher's scores, left to right: gauss:S2 (noise of variance S2; a bare 0.8 means gauss:0.8), integer, mistake:E, myopic:G, skip:P; e.g. gauss:0.4,integer ('': none)")
+    pair_sampling: str = _setting(
+        "priority", "how pairs are drawn from scored trajectories", PAIR_SAMPLINGS
+    )
+    query_selection: str = _setting(
+        "kmeans", "how trajectories to score are chosen", QUERY_SELECTIONS
+    )
+    teacher_noise: str = _setting(
+        "",
+        "imperfections of the teacher's scores, left to right: gauss:S2 (noise of variance S2; a bare 0.8 means gauss:0.8), integer, mistake:E, myopic:G, skip:P; e.g. gauss:0.4,integer ('': none)",
+    )
     gamma: float = _setting(0.99, "discount")
     tau: float = _setting(0.005, "target network soft update rate")
     learning_rate: float = _setting(3e-4, "agent learning rate")
@@ -61,25 +89,53 @@ class TrainConfig:
     record_every: int = _setting(1, "record every Nth evaluation to rerun (0: never)")
     record_episodes: int = _setting(2, "evaluation episodes recorded each time")
     checkpoint_every: int = _setting(5_000, "env steps between checkpoints (resume points)")
-    threads: int = _setting(2, "torch threads: 2 is ~1.2x faster for one run here; give 1 to runs side by side")
+    threads: int = _setting(
+        2, "torch threads: 2 is ~1.2x faster for one run here; give 1 to runs side by side"
+    )
 
     def __post_init__(self) -> None:
         for entry in fields(self):
             choices = entry.metadata.get("choices")
             value = getattr(self, entry.name)
             if choices and value not in choices:
-                raise UserError(f"--{entry.name.replace('_', '-')} {value!r}: expected one of {', '.join(choices)}")
-        positive = ("total_steps", "stop_evaluations", "stage1_scores", "stage1_every", "stage2_scores", "stage2_every",
-                    "eval_every", "eval_episodes", "checkpoint_every", "batch_size", "net_width",
-                    "buffer_size", "threads")
+                raise UserError(
+                    f"--{entry.name.replace('_', '-')} {value!r}: expected one of {', '.join(choices)}"
+                )
+        positive = (
+            "total_steps",
+            "stop_evaluations",
+            "stage1_scores",
+            "stage1_every",
+            "stage2_scores",
+            "stage2_every",
+            "eval_every",
+            "eval_episodes",
+            "checkpoint_every",
+            "batch_size",
+            "net_width",
+            "buffer_size",
+            "threads",
+        )
         for name in positive:
             if getattr(self, name) <= 0:
-                raise UserError(f"--{name.replace('_', '-')} {getattr(self, name)}: expected a positive number")
-        for name in ("max_scores", "warmup_steps", "reward_updates", "record_every", "record_episodes"):
+                raise UserError(
+                    f"--{name.replace('_', '-')} {getattr(self, name)}: expected a positive number"
+                )
+        for name in (
+            "max_scores",
+            "warmup_steps",
+            "reward_updates",
+            "record_every",
+            "record_episodes",
+        ):
             if getattr(self, name) < 0:
-                raise UserError(f"--{name.replace('_', '-')} {getattr(self, name)}: expected 0 or more")
+                raise UserError(
+                    f"--{name.replace('_', '-')} {getattr(self, name)}: expected 0 or more"
+                )
         if not 0.0 <= self.stop_style_success <= 1.0:
-            raise UserError(f"--stop-style-success {self.stop_style_success}: expected a fraction in 0-1 (0: never stop early)")
+            raise UserError(
+                f"--stop-style-success {self.stop_style_success}: expected a fraction in 0-1 (0: never stop early)"
+            )
         if not 0.0 <= self.stage2_switch <= 10.0:
             raise UserError(f"--stage2-switch {self.stage2_switch}: expected a score in 0-10")
         # One spelling for one chain ("0.8" and 0.8 are "gauss:0.8"), refused here if malformed.
@@ -91,7 +147,7 @@ class TrainConfig:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> "TrainConfig":
+    def from_dict(cls, values: dict[str, Any]) -> TrainConfig:
         known = {entry.name for entry in fields(cls)}
         unknown = set(values) - known
         if unknown:
@@ -99,4 +155,3 @@ class TrainConfig:
         # Settings that came later, as the runs written before them behaved: r_theta as it is,
         # and the whole step budget.
         return cls(**{"reward_scaling": "none", "stop_style_success": 0.0, **values})
-

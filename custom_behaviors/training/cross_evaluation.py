@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from custom_behaviors import registry
 from custom_behaviors.env import RobotTaskEnv
@@ -17,7 +17,9 @@ from custom_behaviors.training.run_directory import RunDirectory
 from custom_behaviors.training.summary import format_table
 
 
-def evaluate_runs(run_paths: Sequence[Path], teacher_specs: Sequence[str] | None, episodes: int) -> str:
+def evaluate_runs(
+    run_paths: Sequence[Path], teacher_specs: Sequence[str] | None, episodes: int
+) -> str:
     """A table: one row per run and teacher (success, style success, teacher score), then the
     matrix of style success (rows: the teacher each run trained on; columns: judging teacher)."""
     if episodes <= 0:
@@ -32,7 +34,9 @@ def evaluate_runs(run_paths: Sequence[Path], teacher_specs: Sequence[str] | None
         if not model_path.is_file():
             checkpoint = run.latest_checkpoint()
             if checkpoint is None:
-                raise UserError(f"{run.path} has no trained agent yet ({layout.FINAL_MODEL} or a checkpoint)")
+                raise UserError(
+                    f"{run.path} has no trained agent yet ({layout.FINAL_MODEL} or a checkpoint)"
+                )
             model_path = checkpoint / AGENT_FILE
         agent = load_agent(config, model_path, env=None)
         env = RobotTaskEnv(robot=config.robot, task=config.task)  # the run's own robot and task
@@ -40,9 +44,21 @@ def evaluate_runs(run_paths: Sequence[Path], teacher_specs: Sequence[str] | None
         env.close()
         judged = [judge(records, teacher) for teacher in teachers]
         for metrics in judged:
-            rows.append((run.path.name, config.teacher, metrics.teacher, f"{metrics.success:.0%}",
-                         f"{metrics.style_success:.0%}", metrics.teacher_score))
-        matrix.append((f"{run.path.name} ({config.teacher})", *[f"{m.style_success:.0%}" for m in judged]))
-    table = format_table(("run", "trained on", "judged by", "success", "style success", "teacher score"), rows)
+            rows.append(
+                (
+                    run.path.name,
+                    config.teacher,
+                    metrics.teacher,
+                    f"{metrics.success:.0%}",
+                    f"{metrics.style_success:.0%}",
+                    metrics.teacher_score,
+                )
+            )
+        matrix.append(
+            (f"{run.path.name} ({config.teacher})", *[f"{m.style_success:.0%}" for m in judged])
+        )
+    table = format_table(
+        ("run", "trained on", "judged by", "success", "style success", "teacher score"), rows
+    )
     cross = format_table(("style success: run \\ teacher", *[t.name for t in teachers]), matrix)
     return f"{table}\n\ncross-teacher matrix ({episodes} episodes each)\n{cross}"

@@ -6,8 +6,8 @@ the teacher's mean score of the evaluation episodes.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 import numpy as np
 
@@ -28,7 +28,9 @@ class TeacherMetrics:
     teacher_score: float  # mean score, 0-10 (NaN if the teacher skipped every episode)
 
 
-def run_policy(env: RobotTaskEnv, policy: Policy, episodes: int, seed_base: int = EVAL_SEED_BASE) -> list[EpisodeRecord]:
+def run_policy(
+    env: RobotTaskEnv, policy: Policy, episodes: int, seed_base: int = EVAL_SEED_BASE
+) -> list[EpisodeRecord]:
     """`episodes` full episodes on fixed layouts (seed_base + i), the same for every policy."""
     records = []
     for index in range(episodes):
@@ -46,7 +48,9 @@ def run_policy(env: RobotTaskEnv, policy: Policy, episodes: int, seed_base: int 
 
 
 def judge(episodes: Sequence[EpisodeRecord], teacher: Teacher) -> TeacherMetrics:
-    scores = [ask_score(teacher, episode, f"evaluation episode {i}") for i, episode in enumerate(episodes)]
+    scores = [
+        ask_score(teacher, episode, f"evaluation episode {i}") for i, episode in enumerate(episodes)
+    ]
     given = [score for score in scores if score is not None]
     return TeacherMetrics(
         teacher=teacher.name,

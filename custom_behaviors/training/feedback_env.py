@@ -34,7 +34,9 @@ class FeedbackEnv(gym.Wrapper):
         self._actions.append(action)
         self._infos.append(info)
         if terminated or truncated:
-            self.finished.append(EpisodeRecord.from_steps(self._observations, self._actions, self._infos))
+            self.finished.append(
+                EpisodeRecord.from_steps(self._observations, self._actions, self._infos)
+            )
         return observation, reward, terminated, truncated, info
 
     def pop_finished(self) -> list[EpisodeRecord]:

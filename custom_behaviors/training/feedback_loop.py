@@ -29,8 +29,13 @@ class FeedbackLoop:
     """
 
     def __init__(
-        self, config: TrainConfig, teacher: Teacher, buffer: ScoringBuffer, learned: LearnedReward,
-        rng: np.random.Generator, first_episode: int = 0,
+        self,
+        config: TrainConfig,
+        teacher: Teacher,
+        buffer: ScoringBuffer,
+        learned: LearnedReward,
+        rng: np.random.Generator,
+        first_episode: int = 0,
     ) -> None:
         self.config = config
         self.teacher = teacher
@@ -39,8 +44,12 @@ class FeedbackLoop:
         self.rng = rng
         self.episode_index = first_episode
         self.schedule = ScoringSchedule(
-            config.stage1_scores, config.stage1_every, config.stage2_scores, config.stage2_every,
-            config.stage2_switch, budget=config.max_scores if config.reward == "learned" else 0,
+            config.stage1_scores,
+            config.stage1_every,
+            config.stage2_scores,
+            config.stage2_every,
+            config.stage2_switch,
+            budget=config.max_scores if config.reward == "learned" else 0,
         )
         self.candidates: list[tuple[int, EpisodeRecord]] = []
         # A scripted teacher (without its noise) can score episodes nobody asked about, for free:
@@ -62,8 +71,11 @@ class FeedbackLoop:
 
     def state_dict(self) -> dict[str, Any]:
         """The loop's own progress for a checkpoint: scores live in SQLite, r_theta in its file."""
-        return {"episode_index": self.episode_index, "rng": self.rng.bit_generator.state,
-                "schedule": self.schedule.state_dict()}
+        return {
+            "episode_index": self.episode_index,
+            "rng": self.rng.bit_generator.state,
+            "schedule": self.schedule.state_dict(),
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.episode_index = int(state["episode_index"])
@@ -75,9 +87,13 @@ class FeedbackLoop:
         index = self.episode_index
         self.episode_index += 1
         self.candidates.append((index, record))
-        self.candidates = self.candidates[-max(self.config.stage1_every, self.config.stage2_every):]
+        self.candidates = self.candidates[
+            -max(self.config.stage1_every, self.config.stage2_every) :
+        ]
         episode_metrics: dict[str, Any] = {
-            "episode": index, "learned_return": self.learned_return(record), "success": record.success,
+            "episode": index,
+            "learned_return": self.learned_return(record),
+            "success": record.success,
         }
         to_score = self.schedule.episode_finished(self.scores_used)
         if to_score == 0:
@@ -87,7 +103,7 @@ class FeedbackLoop:
 
     def scoring_round(self, k: int) -> dict[str, Any]:
         """Score k of the episodes since the last round, then update the reward model."""
-        pool = self.candidates[-self.schedule.every:] if self.schedule.every else self.candidates
+        pool = self.candidates[-self.schedule.every :] if self.schedule.every else self.candidates
         pool = [(index, record) for index, record in pool if not self.buffer.is_answered(index)]
         returns = np.array([self.learned_return(record) for _, record in pool])
         fidelity = self.held_out_fidelity(returns, [record for _, record in pool])
@@ -105,7 +121,10 @@ class FeedbackLoop:
                     f"`custom-behaviors train --resume {self.buffer.path.parent}`"
                 ) from failure.__cause__
             trajectory = self.buffer.add_trajectory(
-                record.observations, record.actions, {"success": record.success}, episode_index=index
+                record.observations,
+                record.actions,
+                {"success": record.success},
+                episode_index=index,
             )
             # The buffer validates the score (the one place that does) and commits it at once.
             self.buffer.record_score(trajectory, score, self.teacher.name)
@@ -114,8 +133,10 @@ class FeedbackLoop:
         self.candidates = []
         self.schedule.round_scored(given)
         metrics: dict[str, Any] = {
-            "scored_episodes": [pool[int(p)][0] for p in picks], "scores": given,
-            "scores_used": self.scores_used, "stage": self.schedule.stage,
+            "scored_episodes": [pool[int(p)][0] for p in picks],
+            "scores": given,
+            "scores_used": self.scores_used,
+            "stage": self.schedule.stage,
         }
         if fidelity is not None:
             metrics["reward_fidelity"] = fidelity

@@ -6,16 +6,17 @@ reward net, that action): the same row the teacher's intent and the scoring buff
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Protocol, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
-from custom_behaviors.teacher_models import without_noise
 from custom_behaviors.reward_learning.reward_model import RewardModel
 from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
 from custom_behaviors.teacher import ScriptedTeacher, Teacher
+from custom_behaviors.teacher_models import without_noise
 
 
 def intent_source(teacher: Teacher) -> ScriptedTeacher | None:
@@ -26,7 +27,13 @@ def intent_source(teacher: Teacher) -> ScriptedTeacher | None:
 
 
 class StepReward(Protocol):
-    def __call__(self, next_observation: np.ndarray, action: np.ndarray, info: Mapping[str, Any], env_reward: float) -> float: ...
+    def __call__(
+        self,
+        next_observation: np.ndarray,
+        action: np.ndarray,
+        info: Mapping[str, Any],
+        env_reward: float,
+    ) -> float: ...
 
 
 REWARD_SCALINGS = ("none", "standardize")
@@ -53,15 +60,21 @@ class LearnedReward:
     def update(self, scored: ScoredSet, steps: int, rng: np.random.Generator) -> dict[str, float]:
         """Train r_theta on the scored set, then refit the agent's scaling to it; the reward is
         live (non-zero) from here on. Returns the model's and the scaling's metrics."""
-        metrics = {f"reward_{key}": value for key, value in self.model.update(scored, steps, rng).items()}
+        metrics = {
+            f"reward_{key}": value for key, value in self.model.update(scored, steps, rng).items()
+        }
         self.trained = True
         metrics.update(self._refit_scaling(scored.states, scored.actions))
         return metrics
 
-    def _refit_scaling(self, states: Sequence[np.ndarray], actions: Sequence[np.ndarray]) -> dict[str, float]:
+    def _refit_scaling(
+        self, states: Sequence[np.ndarray], actions: Sequence[np.ndarray]
+    ) -> dict[str, float]:
         if self.scaling == "none":
             return {}
-        rewards = self.model.predict_rewards(np.concatenate(states), np.concatenate(actions)).astype(np.float64)
+        rewards = self.model.predict_rewards(
+            np.concatenate(states), np.concatenate(actions)
+        ).astype(np.float64)
         # A floor on the std: a model that rates every step alike must not be blown up to noise.
         self.offset, self.scale = float(rewards.mean()), max(float(rewards.std()), 1e-3)
         return {"reward_offset": self.offset, "reward_scale": self.scale}
@@ -79,7 +92,13 @@ class LearnedReward:
         self.trained = bool(state["trained"])
         self.offset, self.scale = float(state["offset"]), float(state["scale"])
 
-    def __call__(self, next_observation: np.ndarray, action: np.ndarray, info: Mapping[str, Any], env_reward: float) -> float:
+    def __call__(
+        self,
+        next_observation: np.ndarray,
+        action: np.ndarray,
+        info: Mapping[str, Any],
+        env_reward: float,
+    ) -> float:
         if not self.trained:
             return 0.0
         return float(self.predict_rewards(next_observation[None], action[None])[0])
@@ -96,7 +115,13 @@ class TrueReward:
             )
         self.teacher = scripted
 
-    def __call__(self, next_observation: np.ndarray, action: np.ndarray, info: Mapping[str, Any], env_reward: float) -> float:
+    def __call__(
+        self,
+        next_observation: np.ndarray,
+        action: np.ndarray,
+        info: Mapping[str, Any],
+        env_reward: float,
+    ) -> float:
         step = EpisodeRecord.from_steps([next_observation], [action], [info])
         return float(self.teacher.intent(step)[0])
 
@@ -104,5 +129,11 @@ class TrueReward:
 class SparseReward:
     """The env's own reward: 1 while the button is pressed, else 0."""
 
-    def __call__(self, next_observation: np.ndarray, action: np.ndarray, info: Mapping[str, Any], env_reward: float) -> float:
+    def __call__(
+        self,
+        next_observation: np.ndarray,
+        action: np.ndarray,
+        info: Mapping[str, Any],
+        env_reward: float,
+    ) -> float:
         return float(env_reward)

@@ -1,11 +1,11 @@
 """One folder per run: config, metrics as JSON lines, scores in SQLite, checkpoints, recordings.
 
-    RUN/config.json           resolved TrainConfig
-    RUN/metrics.jsonl         one JSON object a line, each with a "kind"
-    RUN/scores.sqlite         the scoring buffer, every score committed as given
-    RUN/checkpoint/           agent, replay buffer, reward model and loop state (resume point)
-    RUN/model.zip, RUN/reward_model.pt   the final agent and reward model
-    RUN/recordings/           rerun recordings of evaluation episodes
+RUN/config.json           resolved TrainConfig
+RUN/metrics.jsonl         one JSON object a line, each with a "kind"
+RUN/scores.sqlite         the scoring buffer, every score committed as given
+RUN/checkpoint/           agent, replay buffer, reward model and loop state (resume point)
+RUN/model.zip, RUN/reward_model.pt   the final agent and reward model
+RUN/recordings/           rerun recordings of evaluation episodes
 """
 
 from __future__ import annotations
@@ -34,17 +34,19 @@ class RunDirectory:
         self.path = Path(path)
 
     @classmethod
-    def create(cls, path: Path, config: TrainConfig) -> "RunDirectory":
+    def create(cls, path: Path, config: TrainConfig) -> RunDirectory:
         path = Path(path)
         if path.exists() and any(path.iterdir()):
-            raise UserError(f"{path} already exists and is not empty; pick a new --run-dir or --resume it")
+            raise UserError(
+                f"{path} already exists and is not empty; pick a new --run-dir or --resume it"
+            )
         path.mkdir(parents=True, exist_ok=True)
         run = cls(path)
         _write_json_atomically(path / CONFIG, config.to_dict())
         return run
 
     @classmethod
-    def open(cls, path: Path) -> "RunDirectory":
+    def open(cls, path: Path) -> RunDirectory:
         path = Path(path)
         if not path.is_dir():
             raise UserError(f"{path} is not a run directory (no such folder)")
@@ -77,7 +79,9 @@ class RunDirectory:
                 f"env steps (of {config.total_steps}); give more than {steps_done}"
             )
         changes: dict[str, Any] = {
-            k: v for k, v in (("total_steps", total_steps), ("max_scores", max_scores)) if v is not None
+            k: v
+            for k, v in (("total_steps", total_steps), ("max_scores", max_scores))
+            if v is not None
         }
         finished = self.finished()
         if total_steps is not None and finished and finished.get("stopped") == "satisfied":

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from custom_behaviors.training.config import TrainConfig
@@ -11,7 +12,9 @@ if TYPE_CHECKING:
 def format_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     cells = [[str(h) for h in header]] + [[_cell(value) for value in row] for row in rows]
     widths = [max(len(row[i]) for row in cells) for i in range(len(header))]
-    lines = ["  ".join(cell.ljust(width) for cell, width in zip(row, widths)).rstrip() for row in cells]
+    lines = [
+        "  ".join(cell.ljust(width) for cell, width in zip(row, widths)).rstrip() for row in cells
+    ]
     lines.insert(1, "  ".join("-" * width for width in widths))
     return "\n".join(lines)
 
@@ -23,16 +26,33 @@ def _cell(value: Any) -> str:
 
 
 def summary_table(summaries: Sequence[dict[str, Any]]) -> str:
-    header = ("teacher", "reward", "env steps", "scores used", "success", "style success", "teacher score", "wall s")
+    header = (
+        "teacher",
+        "reward",
+        "env steps",
+        "scores used",
+        "success",
+        "style success",
+        "teacher score",
+        "wall s",
+    )
     rows = [
-        (s["teacher"], s["reward"], s["env_steps"], s["scores_used"], f"{s['success']:.0%}",
-         f"{s['style_success']:.0%}", s["teacher_score"], s["wall_seconds"])
+        (
+            s["teacher"],
+            s["reward"],
+            s["env_steps"],
+            s["scores_used"],
+            f"{s['success']:.0%}",
+            f"{s['style_success']:.0%}",
+            s["teacher_score"],
+            s["wall_seconds"],
+        )
         for s in summaries
     ]
     return format_table(header, rows)
 
 
-def stop_line(summary: dict[str, Any], config: "TrainConfig") -> str:
+def stop_line(summary: dict[str, Any], config: TrainConfig) -> str:
     """Why the run ended, in one line under the table."""
     steps = summary["env_steps"]
     if summary.get("stopped") == "satisfied":

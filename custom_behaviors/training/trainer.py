@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import torch
@@ -15,20 +16,31 @@ from tqdm import tqdm
 
 from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.teacher_models import ImperfectTeacher, make_imperfect, without_noise
 from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.teacher import Teacher, TeacherFailed, load_teacher
+from custom_behaviors.teacher_models import ImperfectTeacher, make_imperfect, without_noise
 from custom_behaviors.training import run_directory as layout
-from custom_behaviors.training.checkpoint import (
-    AGENT_FILE, REPLAY_BUFFER_FILE, REWARD_MODEL_FILE, STATE_FILE, CheckpointState, read_state,
-)
 from custom_behaviors.training.agents import load_agent, make_agent, relabel_replay_buffer
+from custom_behaviors.training.checkpoint import (
+    AGENT_FILE,
+    REPLAY_BUFFER_FILE,
+    REWARD_MODEL_FILE,
+    STATE_FILE,
+    CheckpointState,
+    read_state,
+)
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.evaluation import TeacherMetrics, judge, run_policy
 from custom_behaviors.training.feedback_env import FeedbackEnv
 from custom_behaviors.training.feedback_loop import FeedbackLoop
-from custom_behaviors.training.rewards import LearnedReward, SparseReward, StepReward, TrueReward, intent_source
+from custom_behaviors.training.rewards import (
+    LearnedReward,
+    SparseReward,
+    StepReward,
+    TrueReward,
+    intent_source,
+)
 from custom_behaviors.training.run_directory import RunDirectory
 from custom_behaviors.training.run_lock import RunLock
 
@@ -40,7 +52,7 @@ def make_teacher(config: TrainConfig) -> Teacher:
 class TrainingCallback(BaseCallback):
     """Feeds finished episodes to the feedback loop; relabels, evaluates and checkpoints."""
 
-    def __init__(self, trainer: "Trainer") -> None:
+    def __init__(self, trainer: Trainer) -> None:
         super().__init__()
         self.trainer = trainer
         self._scoring: dict | None = None
@@ -77,7 +89,11 @@ class TrainingCallback(BaseCallback):
         if self._scoring is None:
             return
         trainer = self.trainer
-        relabelled = relabel_replay_buffer(self.model.replay_buffer, trainer.learned) if trainer.learned.trained else 0
+        relabelled = (
+            relabel_replay_buffer(self.model.replay_buffer, trainer.learned)
+            if trainer.learned.trained
+            else 0
+        )
         trainer.run.log("scoring", relabelled=relabelled, **self._scoring)
         self._scoring = None
 
@@ -98,14 +114,25 @@ class Trainer:
         obs_dim = self.env.observation_space.shape[0]
         act_dim = self.env.action_space.shape[0]
         self.buffer = ScoringBuffer(run.scores_path)
-        self.learned = LearnedReward(RewardModel(obs_dim, act_dim, RewardModelConfig(
-            input=config.reward_input, label_mode=config.label_mode,
-            pair_sampling=config.pair_sampling, seed=config.seed,
-        )), scaling=config.reward_scaling)
+        self.learned = LearnedReward(
+            RewardModel(
+                obs_dim,
+                act_dim,
+                RewardModelConfig(
+                    input=config.reward_input,
+                    label_mode=config.label_mode,
+                    pair_sampling=config.pair_sampling,
+                    seed=config.seed,
+                ),
+            ),
+            scaling=config.reward_scaling,
+        )
         self.wrapper = FeedbackEnv(self.env, self._step_reward())
         self.vec_env = DummyVecEnv([lambda: self.wrapper])
         self.agent = make_agent(config, self.vec_env)
-        self.loop = FeedbackLoop(config, self.teacher, self.buffer, self.learned, np.random.default_rng(config.seed))
+        self.loop = FeedbackLoop(
+            config, self.teacher, self.buffer, self.learned, np.random.default_rng(config.seed)
+        )
         self.show_progress = show_progress
         self.started = time.perf_counter()
         self.elapsed_before = 0.0
@@ -126,7 +153,7 @@ class Trainer:
     # Resume
 
     @classmethod
-    def resume(cls, run: RunDirectory, show_progress: bool = True) -> "Trainer":
+    def resume(cls, run: RunDirectory, show_progress: bool = True) -> Trainer:
         config = run.config()
         trainer = cls(config, run, show_progress)
         checkpoint = run.latest_checkpoint()
@@ -147,7 +174,9 @@ class Trainer:
         self.learned.load_state_dict(state.reward)
         self.loop.load_state_dict(state.loop)
         self.loop.episode_index = self._next_unused_episode(self.loop.episode_index)
-        if isinstance(self.teacher, ImperfectTeacher) and state.teacher is not None:  # older ones lack it
+        if (
+            isinstance(self.teacher, ImperfectTeacher) and state.teacher is not None
+        ):  # older ones lack it
             self.teacher.load_state_dict(state.teacher)
         self.elapsed_before = state.wall_seconds
         self.evaluations = state.evaluations
@@ -164,10 +193,15 @@ class Trainer:
         self.agent.save_replay_buffer(folder / REPLAY_BUFFER_FILE)
         self.learned.model.save(folder / REWARD_MODEL_FILE)
         state = CheckpointState(
-            env_steps=steps, wall_seconds=self.wall_seconds, evaluations=self.evaluations,
-            satisfied_streak=self.satisfied_streak, loop=self.loop.state_dict(),
+            env_steps=steps,
+            wall_seconds=self.wall_seconds,
+            evaluations=self.evaluations,
+            satisfied_streak=self.satisfied_streak,
+            loop=self.loop.state_dict(),
             reward=self.learned.state_dict(),
-            teacher=self.teacher.state_dict() if isinstance(self.teacher, ImperfectTeacher) else None,
+            teacher=self.teacher.state_dict()
+            if isinstance(self.teacher, ImperfectTeacher)
+            else None,
         )
         layout.write_json(folder / STATE_FILE, state.to_json())
         self.run.commit_checkpoint(folder)
@@ -184,10 +218,17 @@ class Trainer:
     def evaluate(self, steps: int) -> TeacherMetrics:
         episodes = run_policy(self.eval_env, self.policy, self.config.eval_episodes)
         metrics = judge(episodes, self.judge_teacher)
-        self.last_eval = {"env_steps": steps, "scores_used": self.loop.scores_used,
-                          "wall_seconds": round(self.wall_seconds, 1), **asdict(metrics)}
+        self.last_eval = {
+            "env_steps": steps,
+            "scores_used": self.loop.scores_used,
+            "wall_seconds": round(self.wall_seconds, 1),
+            **asdict(metrics),
+        }
         self.run.log("eval", **self.last_eval)
-        met = self.config.stop_style_success > 0 and metrics.style_success >= self.config.stop_style_success
+        met = (
+            self.config.stop_style_success > 0
+            and metrics.style_success >= self.config.stop_style_success
+        )
         self.satisfied_streak = self.satisfied_streak + 1 if met else 0
         for listener in self.evaluation_listeners:
             listener(self.last_eval)
@@ -204,17 +245,26 @@ class Trainer:
 
         model = self.learned.model  # raw r_theta, not the agent's standardized reward
         traces = traces_for_episodes(
-            episodes, scripted, lambda episode: model.predict_rewards(episode.observations, episode.actions),
+            episodes,
+            scripted,
+            lambda episode: model.predict_rewards(episode.observations, episode.actions),
             label_prefix=f"eval {steps} steps",
         )
-        record_episodes(self.run.recordings / f"eval_{steps:09d}.rrd", traces,
-                        self.env.robot.urdf_path(), self.env.robot.joint_names,
-                        task_shapes=self.env.task.scene_shapes())
+        record_episodes(
+            self.run.recordings / f"eval_{steps:09d}.rrd",
+            traces,
+            self.env.robot.urdf_path(),
+            self.env.robot.joint_names,
+            task_shapes=self.env.task.scene_shapes(),
+        )
 
     @property
     def satisfied(self) -> bool:
         """The teacher is satisfied: style success met the threshold at enough evaluations in a row."""
-        return self.config.stop_style_success > 0 and self.satisfied_streak >= self.config.stop_evaluations
+        return (
+            self.config.stop_style_success > 0
+            and self.satisfied_streak >= self.config.stop_evaluations
+        )
 
     # Progress
 
@@ -235,13 +285,21 @@ class Trainer:
     def train(self) -> dict[str, Any]:
         remaining = self.config.total_steps - self.agent.num_timesteps
         if self.show_progress:
-            self.bar = tqdm(total=self.config.total_steps, initial=self.agent.num_timesteps,
-                            unit="step", desc=f"train {self.config.teacher}", dynamic_ncols=True)
+            self.bar = tqdm(
+                total=self.config.total_steps,
+                initial=self.agent.num_timesteps,
+                unit="step",
+                desc=f"train {self.config.teacher}",
+                dynamic_ncols=True,
+            )
         try:
             if remaining > 0 and not self.satisfied:
                 callback = TrainingCallback(self)
-                self.agent.learn(total_timesteps=remaining, callback=callback,
-                                 reset_num_timesteps=self.agent.num_timesteps == 0)
+                self.agent.learn(
+                    total_timesteps=remaining,
+                    callback=callback,
+                    reset_num_timesteps=self.agent.num_timesteps == 0,
+                )
                 callback.flush_scoring()
             steps = self.agent.num_timesteps
             if not self.last_eval or self.last_eval["env_steps"] != steps:
@@ -253,8 +311,12 @@ class Trainer:
             if self.bar is not None:
                 self.bar.close()
             self.close()
-        summary = {**self.last_eval, "teacher": self.teacher.name, "reward": self.config.reward,
-                   "stopped": "satisfied" if self.satisfied else "step budget"}
+        summary = {
+            **self.last_eval,
+            "teacher": self.teacher.name,
+            "reward": self.config.reward,
+            "stopped": "satisfied" if self.satisfied else "step budget",
+        }
         self.run.log("summary", **summary)
         return summary
 
