@@ -26,7 +26,7 @@ def main() -> None:
     env.reset(seed=0)
     env.action_space.seed(0)
     start = time.perf_counter()
-    for step in range(args.steps):
+    for _ in range(args.steps):
         _, _, _, truncated, _ = env.step(env.action_space.sample())
         if truncated:
             env.reset()

@@ -1,9 +1,11 @@
 """Hard, soft and adaptive labels, with clean and noisy scores, on the synthetic problem.
 
-    python benchmarks/label_noise.py [--seeds 5] [--width 64] [--steps 200,1000,2000] [--noise 0.8]
+    python benchmarks/label_noise.py [--seeds 5] [--width 64]
+        [--steps 200,1000,2000] [--noise 0.8]
 
-The problem is `custom_behaviors.reward_learning.synthetic_scores`' (100 scored trajectories, 200 held out).
-For each seed (it seeds the net's weights and the score noise), each label mode trains a fresh
+The problem is `custom_behaviors.reward_learning.synthetic_scores`' (100 scored trajectories,
+200 held out). For each seed (it seeds the net's weights and the score noise), each label mode
+trains a fresh
 reward model on the clean scores and on noisy ones (N(s, noise), half points, clipped to
 0-10), with the paper's priority pair sampling, and prints the reward fidelity (Kendall tau of
 the held-out returns against the true ones) after each number of gradient steps in --steps:

@@ -1,6 +1,7 @@
 """Feedback efficiency: train on one teacher's scores and print every evaluation.
 
-    python benchmarks/learn.py --teacher side_press [--seed 0] [--reward learned|true] [--total-steps 100000]
+    python benchmarks/learn.py --teacher side_press [--seed 0] [--reward learned|true]
+        [--total-steps 100000]
     python benchmarks/learn.py --teacher side_press --teacher-noise 0.8 --label-mode hard
 
 Takes every setting `custom-behaviors train` takes (recordings are off unless --record-every

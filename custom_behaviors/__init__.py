@@ -5,7 +5,8 @@ import gymnasium
 __version__ = "0.1.0"
 
 # Registering is cheap: gymnasium imports the env module only when the env is made. The id names
-# the default pair (the Panda and PushButton); `gymnasium.make(id, robot=..., task=...)` swaps either.
+# the default pair (the Panda and PushButton); `gymnasium.make(id, robot=..., task=...)` swaps
+# either.
 if "custom_behaviors/PushButton-v0" not in gymnasium.registry:
     gymnasium.register(
         id="custom_behaviors/PushButton-v0",

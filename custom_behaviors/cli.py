@@ -51,8 +51,9 @@ def _train(args: argparse.Namespace) -> int:
     if args.resume is not None:
         fixed = [key for key in settings if key not in RESUME_EXTENDS]
         if fixed:
+            dropped = ", ".join("--" + key.replace("_", "-") for key in fixed)
             raise UserError(
-                f"--resume continues a run with its own settings; drop {', '.join('--' + k.replace('_', '-') for k in fixed)} "
+                f"--resume continues a run with its own settings; drop {dropped} "
                 f"(only --total-steps and --max-scores may be raised on resume)"
             )
         run = RunDirectory.open(args.resume)

@@ -3,9 +3,10 @@
 `RobotTaskEnv` is generic over both (panda-gym's `RobotTaskEnv` is the model): any registered
 robot and task, by name or spec. Registered as ``custom_behaviors/PushButton-v0`` with the Panda
 and PushButton. Episodes have a fixed length and never stop early on success, so every
-trajectory a teacher scores has the same number of steps. The reward is the task's sparse success (1 when pressed, else 0): the
-reward that a learned reward replaces. Observations are the robot's entries followed by the
-task's, labelled in `observation_labels` (units in the robot's and task's docstrings).
+trajectory a teacher scores has the same number of steps. The reward is the task's sparse
+success (1 when pressed, else 0): the reward that a learned reward replaces. Observations are
+the robot's entries followed by the task's, labelled in `observation_labels` (units in the
+robot's and task's docstrings).
 """
 
 from __future__ import annotations
@@ -103,7 +104,8 @@ class RobotTaskEnv(gym.Env):
             )
         if not np.all(np.isfinite(array)):
             raise ValueError(
-                f"action {array.tolist()} has NaN or infinite entries; expected finite values in [-1, 1]"
+                f"action {array.tolist()} has NaN or infinite entries; "
+                f"expected finite values in [-1, 1]"
             )
         return np.clip(array, -1.0, 1.0)
 

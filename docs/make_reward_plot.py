@@ -74,7 +74,10 @@ def plot_trace(trace: EpisodeTrace, out: Path) -> Path:
         steps,
         fit.apply(trace.learned_reward),
         color="tab:blue",
-        label=f"{FIT_SERIES_NAME}: {fit.scale:.3g} r {'-' if fit.offset < 0 else '+'} {abs(fit.offset):.3g}",
+        label=(
+            f"{FIT_SERIES_NAME}: {fit.scale:.3g} r "
+            f"{'-' if fit.offset < 0 else '+'} {abs(fit.offset):.3g}"
+        ),
     )
     shown = np.concatenate([trace.intent, fit.apply(trace.learned_reward)])
     # At least the intent's [0, 1], and never clipping the fit.

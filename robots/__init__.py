@@ -1,1 +1,4 @@
-"""Robots for custom-behaviors (installed as custom_behaviors.robots), registered under the entry point group custom_behaviors.robots."""
+"""Robots for custom-behaviors (installed as custom_behaviors.robots).
+
+They are registered under the entry point group custom_behaviors.robots.
+"""

@@ -24,7 +24,8 @@ def _share_directory() -> Path:
         dist = distribution("example-robot-data")
     except PackageNotFoundError:
         raise UserError(
-            "the Panda model comes from example-robot-data; install it: pip install example-robot-data"
+            "the Panda model comes from example-robot-data; "
+            "install it: pip install example-robot-data"
         ) from None
     share = Path(str(dist.locate_file("cmeel.prefix/share")))
     if not (share / _PANDA_URDF).is_file():

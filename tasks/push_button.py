@@ -20,10 +20,8 @@ from custom_behaviors.sim import Simulation
 
 SUCCESS_DEPTH = 0.006  # metres: half the cap's travel, a press no resting touch reaches
 TRAVEL = 0.012  # metres
-BASE_RADIUS, BASE_HEIGHT = (
-    0.035,
-    0.05,
-)  # metres; tall enough that a horizontal hand clears the table
+# metres; the base is tall enough that a horizontal hand clears the table
+BASE_RADIUS, BASE_HEIGHT = 0.035, 0.05
 CAP_RADIUS, CAP_HEIGHT = 0.025, 0.02  # metres
 TABLE_HALF_EXTENTS, TABLE_CENTER = (0.6, 0.6, 0.02), (0.4, 0.0, -0.02)  # metres; top at z = 0
 SPRING_FORCE = 4.0  # newtons: the most the return spring pushes with, about a real push button's
@@ -33,16 +31,32 @@ CAP_LINK = 0  # the cap is the body's only link
 _BUTTON_URDF = f"""<?xml version="1.0"?>
 <robot name="push_button">
   <link name="base">
-    <inertial><mass value="1"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 {BASE_HEIGHT / 2}"/><geometry><cylinder radius="{BASE_RADIUS}" length="{BASE_HEIGHT}"/></geometry>
-      <material name="grey"><color rgba="0.3 0.3 0.3 1"/></material></visual>
-    <collision><origin xyz="0 0 {BASE_HEIGHT / 2}"/><geometry><cylinder radius="{BASE_RADIUS}" length="{BASE_HEIGHT}"/></geometry></collision>
+    <inertial>
+      <mass value="1"/>
+      <inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 {BASE_HEIGHT / 2}"/>
+      <geometry><cylinder radius="{BASE_RADIUS}" length="{BASE_HEIGHT}"/></geometry>
+      <material name="grey"><color rgba="0.3 0.3 0.3 1"/></material>
+    </visual>
+    <collision>
+      <origin xyz="0 0 {BASE_HEIGHT / 2}"/>
+      <geometry><cylinder radius="{BASE_RADIUS}" length="{BASE_HEIGHT}"/></geometry>
+    </collision>
   </link>
   <link name="cap">
-    <inertial><mass value="0.02"/><inertia ixx="4e-6" iyy="4e-6" izz="6e-6" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><geometry><cylinder radius="{CAP_RADIUS}" length="{CAP_HEIGHT}"/></geometry>
-      <material name="red"><color rgba="0.85 0.1 0.1 1"/></material></visual>
-    <collision><geometry><cylinder radius="{CAP_RADIUS}" length="{CAP_HEIGHT}"/></geometry></collision>
+    <inertial>
+      <mass value="0.02"/>
+      <inertia ixx="4e-6" iyy="4e-6" izz="6e-6" ixy="0" ixz="0" iyz="0"/>
+    </inertial>
+    <visual>
+      <geometry><cylinder radius="{CAP_RADIUS}" length="{CAP_HEIGHT}"/></geometry>
+      <material name="red"><color rgba="0.85 0.1 0.1 1"/></material>
+    </visual>
+    <collision>
+      <geometry><cylinder radius="{CAP_RADIUS}" length="{CAP_HEIGHT}"/></geometry>
+    </collision>
   </link>
   <joint name="cap_travel" type="prismatic">
     <parent link="base"/><child link="cap"/>

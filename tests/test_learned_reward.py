@@ -1,4 +1,7 @@
-"""The learned reward as the agent gets it: r_theta, or r_theta standardized over the scored steps."""
+"""The learned reward as the agent gets it.
+
+That is r_theta, or r_theta standardized over the scored steps.
+"""
 
 from __future__ import annotations
 

@@ -90,7 +90,10 @@ def test_entropy_keeps_the_pairs_the_model_is_least_sure_of() -> None:
     assert {frozenset(p) for p in pairs.tolist()} == {frozenset((0, 1))}
     uniform = sample_pairs(np.ones(5), 400, np.random.default_rng(6), "uniform")
     chosen = sample_pairs(np.ones(5), 40, rng, "entropy", predict_returns=predict)
-    h = lambda p: bradley_terry_entropy(returns[p[:, 0]], returns[p[:, 1]]).mean()
+
+    def h(p: np.ndarray) -> float:
+        return bradley_terry_entropy(returns[p[:, 0]], returns[p[:, 1]]).mean()
+
     assert h(chosen) > h(uniform)
 
 

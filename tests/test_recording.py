@@ -40,7 +40,10 @@ def strict_rerun() -> Any:
 
 
 def made_up_reward(episode: EpisodeRecord) -> np.ndarray:
-    """A deterministic stand-in for r_theta: rises toward the button, plus a wiggle (not affine in intent)."""
+    """A deterministic stand-in for r_theta.
+
+    It rises toward the button, plus a wiggle (so it is not affine in the intent).
+    """
     distance = np.linalg.norm(episode.fingertip_position - episode.button_position, axis=1)
     return -3.0 * distance + 0.05 * np.sin(np.arange(len(episode)))
 

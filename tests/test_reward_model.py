@@ -1,10 +1,10 @@
 """The reward net r_theta: shape of the net, masking, determinism, saving, and learning.
 
-The learning tests use the synthetic problem of `custom_behaviors.reward_learning.synthetic_scores`, with a
-known per-step reward: states in R^8 move along noisy straight paths of 50-100 steps; the true
-reward is tanh(w . s); a trajectory's score is its true return mapped linearly to 0-10. They
-train a 3 x 64 net (the default
-3 x 256 is ~8x slower on these CPUs and is timed in benchmarks/reward_speed.py).
+The learning tests use the synthetic problem of
+`custom_behaviors.reward_learning.synthetic_scores`, with a known per-step reward: states in
+R^8 move along noisy straight paths of 50-100 steps; the true reward is tanh(w . s); a
+trajectory's score is its true return mapped linearly to 0-10. They train a 3 x 64 net (the
+default 3 x 256 is ~8x slower on these CPUs and is timed in benchmarks/reward_speed.py).
 """
 
 from collections.abc import Iterator

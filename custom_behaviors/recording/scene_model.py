@@ -37,11 +37,13 @@ class SceneShape:
     def __post_init__(self) -> None:
         if self.kind not in _SIZE_LENGTHS:
             raise ValueError(
-                f"scene shape {self.name!r}: kind {self.kind!r} is not one of {tuple(_SIZE_LENGTHS)}"
+                f"scene shape {self.name!r}: kind {self.kind!r} "
+                f"is not one of {tuple(_SIZE_LENGTHS)}"
             )
         if len(self.size) != _SIZE_LENGTHS[self.kind]:
             raise ValueError(
-                f"scene shape {self.name!r}: a {self.kind} takes {_SIZE_LENGTHS[self.kind]} sizes, got {self.size}"
+                f"scene shape {self.name!r}: a {self.kind} takes "
+                f"{_SIZE_LENGTHS[self.kind]} sizes, got {self.size}"
             )
         for role, field in (("anchor", self.anchor), ("sink", self.sink)):
             if field is not None and field not in INFO_FIELDS:

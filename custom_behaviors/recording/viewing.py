@@ -70,9 +70,9 @@ def collect_traces(
     """Every recorded trace of a run as (entity root, trace), oldest evaluation first.
 
     `episode` keeps only episode index N of each recording (recordings with fewer episodes are
-    left out). Returns the traces and the newest sidecar (its scene model, robot and task shapes, draws them all).
-    Raises UserError if `run_dir` is not a run directory, has no recordings yet, or no
-    recording has episode N.
+    left out). Returns the traces and the newest sidecar (its scene model, robot and task
+    shapes, draws them all). Raises UserError if `run_dir` is not a run directory, has no
+    recordings yet, or no recording has episode N.
     """
     sidecars = recording_sidecars(run_dir)
     if episode is not None and episode < 0:

@@ -49,9 +49,9 @@ _FORMAT_VERSION = 1
 class RewardModel:
     """r_theta with its Adam optimiser: trains on a `ScoredSet`, relabels transitions."""
 
-    def __init__(
-        self, obs_dim: int, act_dim: int, config: RewardModelConfig = RewardModelConfig()
-    ) -> None:
+    def __init__(self, obs_dim: int, act_dim: int, config: RewardModelConfig | None = None) -> None:
+        if config is None:
+            config = RewardModelConfig()
         self.obs_dim, self.act_dim, self.config = int(obs_dim), int(act_dim), config
         in_dim = self.obs_dim + (self.act_dim if config.input == "state_action" else 0)
         # The weights depend on the seed only, and the caller's global torch RNG is untouched.

@@ -41,7 +41,10 @@ def algorithm_class(name: str) -> type[OffPolicyAlgorithm]:
 
 
 def make_agent(config: TrainConfig, env: gym.Env | object) -> OffPolicyAlgorithm:
-    """A fresh agent with the paper's settings (gamma 0.99, tau 0.005, lr 3e-4, batch 256, 256x256)."""
+    """A fresh agent with the paper's settings.
+
+    gamma 0.99, tau 0.005, lr 3e-4, batch 256, hidden layers 256x256.
+    """
     # Fused Adam: ~10% more env steps per second than SB3's default Adam here (measured on
     # Pendulum, 2 cores; DESIGN.md's speed facts).
     policy_kwargs = {

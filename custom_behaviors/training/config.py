@@ -37,13 +37,16 @@ class TrainConfig:
     total_steps: int = _setting(100_000, "env steps to train for at most")
     stop_style_success: float = _setting(
         0.9,
-        "stop once style success (the teacher's `satisfied`; task success for a teacher without one) reaches this at --stop-evaluations evaluations in a row (0: train all --total-steps)",
+        "stop once style success (the teacher's `satisfied`; task success for a teacher "
+        "without one) reaches this at --stop-evaluations evaluations in a row "
+        "(0: train all --total-steps)",
     )
     stop_evaluations: int = _setting(2, "evaluations in a row that must reach --stop-style-success")
     max_scores: int = _setting(300, "budget of scores: scoring stops once this many were given")
     reward: str = _setting(
         "learned",
-        "reward the agent learns on: learned from scores, the teacher's true per-step intent, or the env's sparse success",
+        "reward the agent learns on: learned from scores, the teacher's true per-step intent, "
+        "or the env's sparse success",
         REWARDS,
     )
     algorithm: str = _setting("sac", "off-policy algorithm (tqc needs sb3-contrib)", ALGORITHMS)
@@ -64,7 +67,8 @@ class TrainConfig:
     # Not in the paper: measured in benchmarks/README.md ("Reward scaling"); "none" is the paper's.
     reward_scaling: str = _setting(
         "standardize",
-        "what the agent gets: r_theta standardized by its mean and std over the scored steps at each reward update, or r_theta as it is (the paper's)",
+        "what the agent gets: r_theta standardized by its mean and std over the scored steps "
+        "at each reward update, or r_theta as it is (the paper's)",
         REWARD_SCALINGS,
     )
     label_mode: str = _setting("adaptive", "labels from score pairs", LABEL_MODES)
@@ -76,7 +80,9 @@ class TrainConfig:
     )
     teacher_noise: str = _setting(
         "",
-        "imperfections of the teacher's scores, left to right: gauss:S2 (noise of variance S2; a bare 0.8 means gauss:0.8), integer, mistake:E, myopic:G, skip:P; e.g. gauss:0.4,integer ('': none)",
+        "imperfections of the teacher's scores, left to right: gauss:S2 (noise of variance "
+        "S2; a bare 0.8 means gauss:0.8), integer, mistake:E, myopic:G, skip:P; "
+        "e.g. gauss:0.4,integer ('': none)",
     )
     gamma: float = _setting(0.99, "discount")
     tau: float = _setting(0.005, "target network soft update rate")
@@ -99,7 +105,8 @@ class TrainConfig:
             value = getattr(self, entry.name)
             if choices and value not in choices:
                 raise UserError(
-                    f"--{entry.name.replace('_', '-')} {value!r}: expected one of {', '.join(choices)}"
+                    f"--{entry.name.replace('_', '-')} {value!r}: "
+                    f"expected one of {', '.join(choices)}"
                 )
         positive = (
             "total_steps",
@@ -134,7 +141,8 @@ class TrainConfig:
                 )
         if not 0.0 <= self.stop_style_success <= 1.0:
             raise UserError(
-                f"--stop-style-success {self.stop_style_success}: expected a fraction in 0-1 (0: never stop early)"
+                f"--stop-style-success {self.stop_style_success}: "
+                f"expected a fraction in 0-1 (0: never stop early)"
             )
         if not 0.0 <= self.stage2_switch <= 10.0:
             raise UserError(f"--stage2-switch {self.stage2_switch}: expected a score in 0-10")

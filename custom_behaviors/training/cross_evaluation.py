@@ -40,7 +40,9 @@ def evaluate_runs(
             model_path = checkpoint / AGENT_FILE
         agent = load_agent(config, model_path, env=None)
         env = RobotTaskEnv(robot=config.robot, task=config.task)  # the run's own robot and task
-        records = run_policy(env, lambda obs: agent.predict(obs, deterministic=True)[0], episodes)
+        records = run_policy(
+            env, lambda obs, agent=agent: agent.predict(obs, deterministic=True)[0], episodes
+        )
         env.close()
         judged = [judge(records, teacher) for teacher in teachers]
         for metrics in judged:

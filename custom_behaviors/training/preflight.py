@@ -20,5 +20,6 @@ def check_plugins(config: TrainConfig) -> None:
     registry.load("robots", config.robot)
     if config.reward == "true" and not isinstance(teacher, ScriptedTeacher):
         raise UserError(
-            f"--reward true needs a scripted teacher with a per-step intent; {config.teacher!r} has none"
+            f"--reward true needs a scripted teacher with a per-step intent; "
+            f"{config.teacher!r} has none"
         )

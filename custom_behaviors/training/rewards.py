@@ -80,7 +80,10 @@ class LearnedReward:
         return {"reward_offset": self.offset, "reward_scale": self.scale}
 
     def predict_rewards(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
-        """The agent's reward for N transitions, (N,) float32 (a state-only model ignores actions)."""
+        """The agent's reward for N transitions, (N,) float32.
+
+        A state-only model ignores the actions.
+        """
         raw = self.model.predict_rewards(states, actions)
         return ((raw - self.offset) / self.scale).astype(np.float32)
 
@@ -111,7 +114,8 @@ class TrueReward:
         scripted = intent_source(teacher)
         if scripted is None:
             raise UserError(
-                f"--reward true needs a scripted teacher with a per-step intent; {teacher.name!r} has none"
+                f"--reward true needs a scripted teacher with a per-step intent; "
+                f"{teacher.name!r} has none"
             )
         self.teacher = scripted
 

@@ -58,6 +58,7 @@ def stop_line(summary: dict[str, Any], config: TrainConfig) -> str:
     if summary.get("stopped") == "satisfied":
         return (
             f"stopped at {steps} env steps: style success >= {config.stop_style_success:.0%} at "
-            f"{config.stop_evaluations} evaluations in a row (--full-budget trains all --total-steps)"
+            f"{config.stop_evaluations} evaluations in a row "
+            f"(--full-budget trains all --total-steps)"
         )
     return f"stopped at {steps} env steps: the step budget (--total-steps {config.total_steps})"

@@ -1,4 +1,7 @@
-"""`custom-behaviors train`: the agent, the feedback loop, evaluations, checkpoints, one run folder."""
+"""`custom-behaviors train`: the agent, the feedback loop, evaluations, checkpoints.
+
+All of a run goes into one run folder.
+"""
 
 from __future__ import annotations
 
@@ -85,7 +88,10 @@ class TrainingCallback(BaseCallback):
         self.flush_scoring()
 
     def flush_scoring(self) -> None:
-        """Relabel and log a scoring round; also called after `learn` stops (no rollout end then)."""
+        """Relabel and log a scoring round.
+
+        Also called after `learn` stops (there is no rollout end then).
+        """
         if self._scoring is None:
             return
         trainer = self.trainer
@@ -260,7 +266,10 @@ class Trainer:
 
     @property
     def satisfied(self) -> bool:
-        """The teacher is satisfied: style success met the threshold at enough evaluations in a row."""
+        """The teacher is satisfied.
+
+        Style success met the threshold at enough evaluations in a row.
+        """
         return (
             self.config.stop_style_success > 0
             and self.satisfied_streak >= self.config.stop_evaluations
