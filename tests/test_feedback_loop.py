@@ -63,3 +63,42 @@ def test_no_fidelity_without_a_scripted_teacher(tmp_path: Path) -> None:
     rng = np.random.default_rng(4)
     pool = [random_wander_episode(rng) for _ in range(4)]
     assert _loop(tmp_path, Skipper()).held_out_fidelity(np.arange(4.0), pool) is None
+
+
+def _scored_rounds(tmp_path: Path, query_pool: int, episodes: int) -> list[list[int]]:
+    obs_dim = tip_press_episode(np.random.default_rng(0)).observations.shape[1]
+    config = TrainConfig(query_pool=query_pool, reward_updates=1)
+    loop = FeedbackLoop(
+        config,
+        load_teacher("side_press"),
+        ScoringBuffer(tmp_path / f"s{query_pool}.sqlite"),
+        LearnedReward(RewardModel(obs_dim, 4)),
+        np.random.default_rng(0),
+    )
+    rng = np.random.default_rng(1)
+    rounds = []
+    for _ in range(episodes):
+        _, scoring = loop.on_episode(random_wander_episode(rng))
+        if scoring is not None:
+            rounds.append(scoring["scored_episodes"])
+    return rounds
+
+
+def test_the_papers_pool_is_the_episodes_since_the_last_round(tmp_path: Path) -> None:
+    rounds = _scored_rounds(tmp_path, query_pool=0, episodes=40)
+    assert len(rounds) == 4
+    for number, picks in enumerate(rounds):
+        assert len(picks) == 5 and all(10 * number <= e < 10 * (number + 1) for e in picks)
+
+
+def test_a_wider_pool_offers_older_unanswered_episodes_and_never_one_twice(tmp_path: Path) -> None:
+    rounds = _scored_rounds(tmp_path, query_pool=30, episodes=60)
+    picks = [e for picks in rounds for e in picks]
+    assert len(picks) == len(set(picks)) == 30  # 6 rounds of 5, no episode asked twice
+    # Each round draws from its last 30 episodes, so some picks predate the round before it.
+    assert any(e < 10 * number for number, round_picks in enumerate(rounds) for e in round_picks)
+    assert all(
+        10 * (number + 1) - 30 <= e < 10 * (number + 1)
+        for number, p in enumerate(rounds)
+        for e in p
+    )

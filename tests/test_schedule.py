@@ -62,3 +62,17 @@ def test_state_dict_round_trip_resumes_mid_round() -> None:
     restored.load_state_dict(schedule.state_dict())
     assert (restored.stage, restored.episodes_since_round) == (2, 7)
     assert _rounds(restored, 93) == [10]
+
+
+def test_stage_1_ends_after_its_cap_of_scores_whatever_they_were() -> None:
+    schedule = _schedule(budget=300)
+    schedule.stage1_max_scores = 20
+    schedule.round_scored([0.5] * 5)  # poor rounds: no switch by score
+    assert _rounds(schedule, 10, scores_given=15) == [5] and schedule.stage == 1
+    assert _rounds(schedule, 10, scores_given=20) == [] and schedule.stage == 2
+    assert _rounds(schedule, 100, scores_given=20) == [10]
+
+
+def test_no_cap_keeps_stage_1_until_the_switch() -> None:
+    schedule = _schedule(budget=300)
+    assert _rounds(schedule, 10, scores_given=250) == [5] and schedule.stage == 1

@@ -60,6 +60,15 @@ class TrainConfig:
     stage2_switch: float = _setting(
         2.5, "switch to stage 2 once a round's mean teacher score reaches this (0-10)"
     )
+    # Not in the paper; both off by default (measured in benchmarks/README.md, "Noisy teachers").
+    stage1_max_scores: int = _setting(
+        0, "end stage 1 after this many scores, whatever they were (0: only the switch ends it)"
+    )
+    query_pool: int = _setting(
+        0,
+        "choose each round's episodes from at least the last N unanswered ones "
+        "(0: only those since the last round, the paper's)",
+    )
     reward_updates: int = _setting(100, "reward-model gradient steps after each scoring round")
     reward_input: str = _setting(
         "state", "reward net input: state or state_action", ("state", "state_action")
@@ -129,6 +138,8 @@ class TrainConfig:
                     f"--{name.replace('_', '-')} {getattr(self, name)}: expected a positive number"
                 )
         for name in (
+            "stage1_max_scores",
+            "query_pool",
             "max_scores",
             "warmup_steps",
             "reward_updates",

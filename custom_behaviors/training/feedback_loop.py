@@ -50,6 +50,7 @@ class FeedbackLoop:
             config.stage2_every,
             config.stage2_switch,
             budget=config.max_scores if config.reward == "learned" else 0,
+            stage1_max_scores=config.stage1_max_scores,
         )
         self.candidates: list[tuple[int, EpisodeRecord]] = []
         # A scripted teacher (without its noise) can score episodes nobody asked about, for free:
@@ -87,9 +88,7 @@ class FeedbackLoop:
         index = self.episode_index
         self.episode_index += 1
         self.candidates.append((index, record))
-        self.candidates = self.candidates[
-            -max(self.config.stage1_every, self.config.stage2_every) :
-        ]
+        self.candidates = self.candidates[-self._pool_size(max_every=True) :]
         episode_metrics: dict[str, Any] = {
             "episode": index,
             "learned_return": self.learned_return(record),
@@ -101,9 +100,20 @@ class FeedbackLoop:
         round_metrics = self.scoring_round(to_score)
         return episode_metrics, round_metrics
 
+    def _pool_size(self, max_every: bool = False) -> int:
+        """Episodes a round chooses from: those since the last round (the paper's), or, with
+        `query_pool`, at least the last `query_pool` not yet answered. A wider pool gives k-means
+        more varied episodes to pick from when the ones of a round are near-identical."""
+        every = (
+            max(self.config.stage1_every, self.config.stage2_every)
+            if max_every
+            else self.schedule.every
+        )
+        return max(every, self.config.query_pool)
+
     def scoring_round(self, k: int) -> dict[str, Any]:
         """Score k of the episodes since the last round, then update the reward model."""
-        pool = self.candidates[-self.schedule.every :] if self.schedule.every else self.candidates
+        pool = self.candidates[-self._pool_size() :]
         pool = [(index, record) for index, record in pool if not self.buffer.is_answered(index)]
         returns = np.array([self.learned_return(record) for _, record in pool])
         fidelity = self.held_out_fidelity(returns, [record for _, record in pool])
@@ -130,7 +140,8 @@ class FeedbackLoop:
             self.buffer.record_score(trajectory, score, self.teacher.name)
             if score is not None:
                 given.append(score)
-        self.candidates = []
+        if not self.config.query_pool:
+            self.candidates = []  # the paper's pool: only the episodes since the last round
         self.schedule.round_scored(given)
         metrics: dict[str, Any] = {
             "scored_episodes": [pool[int(p)][0] for p in picks],

@@ -5,6 +5,11 @@ score reaches `stage2_switch` (about a quarter of the scale) the schedule moves 
 `stage2_scores` of every `stage2_every` episodes, for good. The budget ends all scoring. The
 switch reads only scores the teacher gave, never the env's hidden truth, so a person can
 drive it as well as a script.
+
+Not from the paper: `stage1_max_scores` ends stage 1 after that many scores whatever they
+were. A noisy teacher of a poor early policy may never give a round that averages 2.5 (its
+true scores span ~1 point, its noise ~0.9), and 5 scores every 10 episodes would then spend a
+300-score budget by 60k env steps, leaving the rest of the run on a frozen reward.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ class ScoringSchedule:
     stage2_every: int
     stage2_switch: float
     budget: int
+    stage1_max_scores: int = 0  # 0: stage 1 lasts until the switch, as in the paper
     stage: int = 1
     episodes_since_round: int = 0
 
@@ -31,6 +37,9 @@ class ScoringSchedule:
     def episode_finished(self, scores_given: int) -> int:
         """Count one episode; the number of trajectories to score now (0: no round due)."""
         self.episodes_since_round += 1
+        if self.stage == 1 and 0 < self.stage1_max_scores <= scores_given:
+            # Stage 1 comes first, so every score given so far was given in stage 1.
+            self.stage = 2
         if self.episodes_since_round < self.every or scores_given >= self.budget:
             return 0
         self.episodes_since_round = 0
