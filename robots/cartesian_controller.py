@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio
+
 from custom_behaviors.robots.panda_kinematics import PandaKinematics
 
 

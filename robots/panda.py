@@ -16,12 +16,12 @@ from typing import Literal
 
 import numpy as np
 import pinocchio
-from custom_behaviors.robots.cartesian_controller import CartesianController
-from custom_behaviors.robots.panda_kinematics import PandaKinematics
-from custom_behaviors.robots.panda_urdf import panda_urdf_path
 from gymnasium import spaces
 
 from custom_behaviors.contracts import ContactReport, Robot, ToolState
+from custom_behaviors.robots.cartesian_controller import CartesianController
+from custom_behaviors.robots.panda_kinematics import PandaKinematics
+from custom_behaviors.robots.panda_urdf import panda_urdf_path
 from custom_behaviors.sim import Simulation
 
 TCP_FRAME = "panda_hand_tcp"

@@ -6,6 +6,7 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio
+
 from custom_behaviors.robots.panda_urdf import panda_urdf_text
 
 

@@ -23,14 +23,14 @@ is still upright, as it is at the start.
 from __future__ import annotations
 
 import numpy as np
+
+from custom_behaviors.episode import EpisodeRecord
+from custom_behaviors.teacher import ScriptedTeacher
 from custom_behaviors.teachers._geometry import (
     angle_from_horizontal,
     closest_point_on_segment,
     proximity,
 )
-
-from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.teacher import ScriptedTeacher
 
 REACH_SCALE = 0.20  # m: reach 0.6 at 10 cm and ~0.2 at the start pose 0.3 m away, so early,
 # aimless episodes already get scores that differ by more than the 0.2 equality band

@@ -10,10 +10,10 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from custom_behaviors.robots.panda import tilt_of
 
 from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.episode import EpisodeRecord
+from custom_behaviors.robots.panda import tilt_of
 
 # Underside of the horizontal fingers below the TCP: half the pads' 17.5 mm thickness.
 FINGER_HALF_THICKNESS = 0.009

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from custom_behaviors.robots.panda import tilted_gripper
-from custom_behaviors.robots.panda_kinematics import PandaKinematics
 
 from custom_behaviors.env import RobotTaskEnv
+from custom_behaviors.robots.panda import tilted_gripper
+from custom_behaviors.robots.panda_kinematics import PandaKinematics
 
 LINKS = (
     "panda_link3",

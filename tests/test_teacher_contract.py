@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from custom_behaviors.teachers.tip_vertical import TipVertical
 
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
@@ -18,6 +17,7 @@ from custom_behaviors.teacher import (
     load_teacher_class,
     validate_score,
 )
+from custom_behaviors.teachers.tip_vertical import TipVertical
 from tests.episode_factory import random_wander_episode, tip_press_episode
 
 

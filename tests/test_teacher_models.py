@@ -6,7 +6,6 @@ import re
 
 import numpy as np
 import pytest
-from custom_behaviors.teachers.side_press import SidePress
 from scipy.stats import kendalltau
 
 from custom_behaviors.episode import EpisodeRecord
@@ -14,6 +13,7 @@ from custom_behaviors.errors import UserError
 from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.teacher import ScriptedTeacher, Teacher
 from custom_behaviors.teacher_models import Imperfection, ImperfectTeacher, parse_imperfections
+from custom_behaviors.teachers.side_press import SidePress
 from custom_behaviors.training.config import TrainConfig
 from tests.episode_factory import random_wander_episode, side_press_episode, tip_press_episode
 

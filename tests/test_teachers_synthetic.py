@@ -6,10 +6,10 @@ import dataclasses
 
 import numpy as np
 import pytest
-from custom_behaviors.teachers.side_press import SidePress
-from custom_behaviors.teachers.tip_vertical import TipVertical
 
 from custom_behaviors.episode import EpisodeRecord
+from custom_behaviors.teachers.side_press import SidePress
+from custom_behaviors.teachers.tip_vertical import TipVertical
 from tests.episode_factory import (
     CAP_HEIGHT,
     STEPS,
