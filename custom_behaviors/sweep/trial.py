@@ -20,7 +20,6 @@ from custom_behaviors.training import run_directory as layout
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.run_directory import RunDirectory
 
-ENDS = ("summary", "extended")  # a summary closes a run; an extension opens it again
 TRIALS = "trials"  # OUT/trials/<setting>-seed<N>/: one run directory per trial
 
 
@@ -31,8 +30,7 @@ def trial_path(out: Path, name: str) -> Path:
 def is_finished(path: Path) -> bool:
     """A run that wrote its summary line trained to its end and saved its final model; one
     extended since (`train --resume --total-steps`) has more to do."""
-    ends = [row["kind"] for row in RunDirectory(path).metrics() if row.get("kind") in ENDS]
-    return bool(ends) and ends[-1] == "summary"
+    return RunDirectory(path).finished() is not None
 
 
 def payload(out: Path, name: str, settings: dict[str, Any], cross_episodes: int) -> dict[str, Any]:

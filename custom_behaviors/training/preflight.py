@@ -7,9 +7,9 @@ for a teacher with no per-step intent, is found here, not after config.json was 
 from __future__ import annotations
 
 from custom_behaviors import registry
-from custom_behaviors.errors import UserError
-from custom_behaviors.teacher import ScriptedTeacher, load_teacher
+from custom_behaviors.teacher import load_teacher
 from custom_behaviors.training.config import TrainConfig
+from custom_behaviors.training.rewards import TrueReward
 
 
 def check_plugins(config: TrainConfig) -> None:
@@ -18,8 +18,5 @@ def check_plugins(config: TrainConfig) -> None:
     teacher = load_teacher(config.teacher)
     registry.load("tasks", config.task)
     registry.load("robots", config.robot)
-    if config.reward == "true" and not isinstance(teacher, ScriptedTeacher):
-        raise UserError(
-            f"--reward true needs a scripted teacher with a per-step intent; "
-            f"{config.teacher!r} has none"
-        )
+    if config.reward == "true":
+        TrueReward(teacher)  # refuses a teacher with no per-step intent
