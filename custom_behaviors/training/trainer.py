@@ -95,12 +95,16 @@ class TrainingCallback(BaseCallback):
         if self._scoring is None:
             return
         trainer = self.trainer
+        started = time.perf_counter()
         relabelled = (
             relabel_replay_buffer(self.model.replay_buffer, trainer.learned)
             if trainer.learned.trained
             else 0
         )
-        trainer.run.log("scoring", relabelled=relabelled, **self._scoring)
+        relabel_seconds = round(time.perf_counter() - started, 3)
+        trainer.run.log(
+            "scoring", relabelled=relabelled, relabel_seconds=relabel_seconds, **self._scoring
+        )
         self._scoring = None
 
 
