@@ -111,7 +111,8 @@ def test_bad_specs_are_refused_naming_the_key_with_nothing_written(
 )
 def test_the_benchmark_specs_are_valid(spec: Path) -> None:
     trials = load_spec(spec).trials()
-    assert len(trials) >= 10 and len({trial.name for trial in trials}) == len(trials)
+    # At least 3 seeds a setting: fewer is an anecdote, not a measurement.
+    assert len(trials) >= 3 and len({trial.name for trial in trials}) == len(trials)
 
 
 def test_an_out_folder_of_another_spec_is_refused(

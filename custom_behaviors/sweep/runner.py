@@ -143,12 +143,21 @@ def run_sweep(
     threads = max(trial.settings["threads"] for trial in trials)
     if max_concurrent is None and address is None:
         max_concurrent = max(1, (os.cpu_count() or 1) // threads)
-    start_ray(address)
+    space = [payload(out, t.name, t.settings, cross_episodes) for t in pending]  # here, in cwd
+    # Ray puts the driver's working folder on every worker's sys.path. Started from a source
+    # checkout, that folder's custom_behaviors/ would shadow the installed package, which alone
+    # holds custom_behaviors.teachers (the folders are mapped at install), so start from OUT.
+    here = os.getcwd()
+    out.mkdir(parents=True, exist_ok=True)
+    os.chdir(out)
+    try:
+        start_ray(address)
+    finally:
+        os.chdir(here)
     import ray
     from ray import tune
 
     try:
-        space = [payload(out, t.name, t.settings, cross_episodes) for t in pending]
         tuner = tune.Tuner(
             tune.with_resources(run_trial, _trial_cpus),
             param_space={"trial": tune.grid_search(space)},
