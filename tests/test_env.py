@@ -10,7 +10,7 @@ from gymnasium.utils.env_checker import check_env as gymnasium_check_env
 import custom_behaviors  # noqa: F401  (registers the env id)
 from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.episode import INFO_FIELDS
-from tests.scripted_presses import random_actions, run_episode, side_press, tip_press
+from custom_behaviors.reference_episodes import random_actions, run_episode, side_press, tip_press
 
 
 @pytest.mark.parametrize("seed", [0, 1])

@@ -24,8 +24,8 @@ from custom_behaviors.recording import EpisodeTrace, record_episodes, traces_for
 from custom_behaviors.recording.series import FIT_SERIES_NAME, affine_fit
 from custom_behaviors.recording.sidecar import load_sidecar
 from custom_behaviors.recording.viewing import collect_traces
+from custom_behaviors.reference_episodes import run_episode, side_press, tip_press
 from custom_behaviors.teacher import load_teacher
-from tests.scripted_presses import run_episode, side_press, tip_press
 
 ROOT = "/eval_20000/episode_0"
 

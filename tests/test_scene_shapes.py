@@ -9,7 +9,7 @@ import pytest
 
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.recording.scene_model import SceneShape, shapes_from_json, shapes_to_json
-from tests.scripted_presses import tip_press
+from custom_behaviors.reference_episodes import tip_press
 
 
 def _collision_center(client: Any, body: int, link: int) -> tuple[np.ndarray, tuple[float, ...]]:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from custom_behaviors.env import RobotTaskEnv
+from custom_behaviors.reference_episodes import random_actions, run_episode, side_press, tip_press
 from custom_behaviors.teacher import load_teacher
-from tests.scripted_presses import random_actions, run_episode, side_press, tip_press
 
 TIP, SIDE = load_teacher("tip_vertical"), load_teacher("side_press")
 

@@ -324,10 +324,10 @@ def test_run_dirs_that_are_not_runs_or_are_damaged(
 
 
 def test_true_reward_is_the_teachers_per_step_intent(env) -> None:
+    from custom_behaviors.reference_episodes import run_episode, side_press
     from custom_behaviors.teacher import load_teacher
     from custom_behaviors.teacher_models import ImperfectTeacher
     from custom_behaviors.training.rewards import TrueReward
-    from tests.scripted_presses import run_episode, side_press
 
     teacher = load_teacher("side_press")
     episode = run_episode(env, side_press, seed=4)

@@ -1,0 +1,166 @@
+"""Scripted reference episodes on the default env (the Panda, PushButton): presses of known kinds.
+
+The policies read the env's privileged info (not the observation) and steer with the Panda's
+4-D action (TCP translation x, y, z, then a tilt rate from pointing down toward -y; see
+`custom_behaviors.robots.panda`): proportional control toward waypoints, then a push through the
+cap. The tests use them to check the env and the teachers; `custom-behaviors check-teacher`
+scores a fixed, seeded set of them, `REFERENCE_GROUPS`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from custom_behaviors.env import RobotTaskEnv
+from custom_behaviors.episode import EpisodeRecord
+
+# Underside of the horizontal fingers below the TCP: half the pads' 17.5 mm thickness.
+FINGER_HALF_THICKNESS = 0.009
+# Metres below the cap's rest height the presses aim for. The cap travels 12 mm, so PUSH
+# bottoms it out (~50 N at the stop, measured), HARD_PUSH pushes on (~190 N) and LIGHT_PUSH
+# stops short of the stop (~4 N, the cap's spring alone, and ~9 mm deep: past the 6 mm success).
+PUSH = 0.015
+HARD_PUSH = 0.030
+LIGHT_PUSH = 0.008
+ABOVE = 0.04  # m: the presses line up this far above the cap before they descend
+HOVER_HEIGHT = 0.03  # m: the hover holds the fingertips this far above the cap's top
+SLOW_SPEED = 0.25  # the slow press's actions are this fraction of the normal press's
+TILT_READY = np.radians(1.0)  # a tilted press descends once within this of its tilt
+TILT_SWEEP_DEG = (15.0, 30.0, 45.0, 60.0, 75.0)  # tilt 0 is the tip_vertical style group
+
+Policy = Callable[[RobotTaskEnv, dict[str, Any]], np.ndarray]
+
+
+def panda_tilt(approach_axis: np.ndarray) -> float:
+    """The Panda's tilt (radians) of an approach axis (world): 0 pointing down, pi/2 toward -y.
+
+    The same as `custom_behaviors.robots.panda.tilt_of`, which the core does not import: it
+    finds plugins through the registry only.
+    """
+    return float(np.arctan2(-approach_axis[1], -approach_axis[2]))
+
+
+def _toward(current: np.ndarray, target: np.ndarray, max_step: float) -> np.ndarray:
+    return np.clip((target - current) / max_step, -1.0, 1.0)
+
+
+def fingertip_press(tilt_deg: float = 0.0, push: float = PUSH, speed: float = 1.0) -> Policy:
+    """A policy: gripper tilted `tilt_deg` toward -y, fingertips lined up above the cap, then
+    down onto it, aiming `push` metres below its rest height; actions scaled by `speed`."""
+    target_tilt = np.radians(tilt_deg)
+
+    def policy(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
+        button, tip = info["button_position"], info["fingertip_position"]
+        above = button + np.array([0.0, 0.0, ABOVE])
+        tilt = panda_tilt(info["approach_axis"])
+        aligned = abs(tilt - target_tilt) < TILT_READY and np.linalg.norm((tip - above)[:2]) < 0.005
+        descend = aligned or tip[2] < above[2] - 0.01
+        target = button - np.array([0.0, 0.0, push]) if descend else above
+        translation = _toward(tip, target, env.robot.max_step)
+        turn = np.clip((target_tilt - tilt) / env.robot.max_tilt_step, -1.0, 1.0)
+        return (speed * np.append(translation, turn)).astype(np.float32)
+
+    return policy
+
+
+tip_press = fingertip_press()  # tip_vertical's style: vertical, fingertips straight down
+
+
+def side_press(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
+    """Gripper turned parallel to the table, its fingers' underside lowered onto the cap."""
+    button, tcp = info["button_position"], info["ee_position"]
+    horizontal = panda_tilt(info["approach_axis"]) > np.pi / 2 - 0.05
+    contact_height = button[2] + FINGER_HALF_THICKNESS
+    above = np.array([button[0], button[1], contact_height + ABOVE])
+    aligned = horizontal and np.linalg.norm((tcp - above)[:2]) < 0.005
+    target = (
+        np.array([button[0], button[1], contact_height - PUSH])
+        if aligned or tcp[2] < above[2] - 0.01
+        else above
+    )
+    translation = _toward(tcp, target, env.robot.max_step)
+    return np.append(translation, 1.0).astype(np.float32)
+
+
+def hover(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
+    """Gripper vertical, fingertips held HOVER_HEIGHT above the cap's centre: never touching."""
+    target = info["button_position"] + np.array([0.0, 0.0, HOVER_HEIGHT])
+    translation = _toward(info["fingertip_position"], target, env.robot.max_step)
+    turn = -np.clip(panda_tilt(info["approach_axis"]) / env.robot.max_tilt_step, -1.0, 1.0)
+    return np.append(translation, turn).astype(np.float32)
+
+
+def random_actions(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
+    """Uniform random actions from the env's action space (seeded by `run_episode`)."""
+    return env.action_space.sample()
+
+
+def run_episode(env: RobotTaskEnv, policy: Policy, seed: int) -> EpisodeRecord:
+    """One full episode under a policy, as the record a teacher sees."""
+    _, info = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    observations, actions, infos = [], [], []
+    truncated = False
+    while not truncated:
+        action = policy(env, info)
+        observation, _, _, truncated, info = env.step(action)
+        observations.append(observation)
+        actions.append(action)
+        infos.append(info)
+    return EpisodeRecord.from_steps(observations, actions, infos)
+
+
+@dataclass(frozen=True)
+class ReferenceGroup:
+    """A kind of reference episode: its name in tables, one line on what it does, its policy."""
+
+    name: str
+    description: str
+    policy: Policy
+
+
+REFERENCE_GROUPS: tuple[ReferenceGroup, ...] = (
+    ReferenceGroup("random", "uniform random actions: what early training sees", random_actions),
+    ReferenceGroup("tip_vertical style", "fingertips straight down, gripper vertical", tip_press),
+    ReferenceGroup(
+        "side_press style", "fingers' underside, gripper parallel to the table", side_press
+    ),
+    *(
+        ReferenceGroup(
+            f"tips tilt {tilt:g}",
+            f"fingertip press, gripper tilted {tilt:g} degrees from vertical",
+            fingertip_press(tilt),
+        )
+        for tilt in TILT_SWEEP_DEG
+    ),
+    ReferenceGroup(
+        "slow press",
+        f"vertical fingertip press at {SLOW_SPEED:g} of the speed",
+        fingertip_press(speed=SLOW_SPEED),
+    ),
+    ReferenceGroup(
+        "light press",
+        f"vertical fingertip press to {LIGHT_PUSH * 1000:g} mm, short of the stop (~4 N)",
+        fingertip_press(push=LIGHT_PUSH),
+    ),
+    ReferenceGroup(
+        "hard press",
+        f"vertical fingertip press aimed {HARD_PUSH * 1000:g} mm deep, past the stop (~190 N)",
+        fingertip_press(push=HARD_PUSH),
+    ),
+    ReferenceGroup("hover", f"fingertips held {HOVER_HEIGHT * 100:g} cm above the cap", hover),
+)
+
+
+def reference_episodes(
+    env: RobotTaskEnv, groups: Sequence[ReferenceGroup], episodes: int, seed: int
+) -> Iterator[tuple[ReferenceGroup, EpisodeRecord]]:
+    """Each group's `episodes` episodes, group by group; episode i of every group is seeded
+    `seed + i`, so every group presses the same button places."""
+    for group in groups:
+        for index in range(episodes):
+            yield group, run_episode(env, group.policy, seed + index)
