@@ -11,7 +11,7 @@ link the task names as its contact target.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -34,11 +34,19 @@ class ToolState:
 
 @dataclass(frozen=True)
 class ContactReport:
-    """Which robot links touch the task's contact target, and how."""
+    """Which robot links touch the task's contact target, and how.
+
+    The geometry is in the fingertip frame (the gripper's axes, origin at the fingertips; see
+    `custom_behaviors.contact`, which also derives the booleans). A robot that does not measure
+    it leaves the zeros, which read as no contact.
+    """
 
     touching_links: tuple[str, ...]
     fingertip_contact: bool
     side_contact: bool
+    point: np.ndarray = field(default_factory=lambda: np.zeros(3))  # metres, fingertip frame
+    normal: np.ndarray = field(default_factory=lambda: np.zeros(3))  # unit, fingertip frame
+    force: float = 0.0  # newtons, the sum of the points' normal forces
 
 
 class Robot(ABC):

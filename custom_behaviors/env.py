@@ -122,6 +122,9 @@ class RobotTaskEnv(gym.Env):
             "touching_links": contacts.touching_links,
             "fingertip_contact": contacts.fingertip_contact,
             "side_contact": contacts.side_contact,
+            "contact_point": contacts.point,
+            "contact_normal": contacts.normal,
+            "contact_force": contacts.force,
             "joint_positions": self.robot.joint_positions(),
             **self.task.info(),
         }

@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio
 from gymnasium import spaces
 
+from custom_behaviors.contact import summarize_contacts
 from custom_behaviors.contracts import ContactReport, Robot, ToolState
 from custom_behaviors.robots.cartesian_controller import CartesianController
 from custom_behaviors.robots.panda_kinematics import PandaKinematics
@@ -34,9 +35,6 @@ FINGER_PAD_END = 0.04525 + 0.0185 / 2
 # Tilting about the opening axis keeps both fingers at one height. Toward -y (not +x) because
 # the Panda's wrist reaches every button place that way without hitting its joint limits.
 GRIPPER_DOWN = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-# A contact counts as a fingertip press when the cap pushes back within 45 degrees of the
-# approach axis; anything else touching the cap is the side of the hand or fingers.
-FINGERTIP_NORMAL_COSINE = np.cos(np.radians(45.0))
 # Posture the null space is pulled toward: Franka's "ready" pose, elbow up; its hand is
 # GRIPPER_DOWN.
 READY_POSTURE = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
@@ -216,18 +214,9 @@ class Panda(Robot):
     def contacts(self, body: str, link: int) -> ContactReport:
         if self._tool is None:
             raise RuntimeError("contacts() before observe()")
-        points = self.sim.contacts("panda", body, link)
-        touching = tuple(sorted({self._link_names[point.link_a] for point in points}))
-        finger_points = [point for point in points if point.link_a in self._finger_link_indices]
-        fingertip = False
-        if finger_points:
-            # One direction for the fingers' whole contact patch: single points at an edge carry
-            # arbitrary normals (often with zero force), the force-weighted mean does not.
-            weights = np.array([point.normal_force for point in finger_points]) + 1e-3
-            normal = np.sum(
-                [w * point.normal_on_b for w, point in zip(weights, finger_points)], axis=0
-            )
-            normal /= max(np.linalg.norm(normal), 1e-9)
-            fingertip = float(normal @ -self._tool.approach_axis) > FINGERTIP_NORMAL_COSINE
-        side = bool(points) and (not fingertip or len(finger_points) < len(points))
-        return ContactReport(touching, fingertip, side)
+        return summarize_contacts(
+            self.sim.contacts("panda", body, link),
+            self._link_names,
+            self._finger_link_indices,
+            self._tool,
+        )

@@ -8,7 +8,9 @@ along world y. The fingertips are 1 cm beyond the tool centre point along the ap
 
 Three scripted kinds: a tip press (vertical, fingertips pressed on the cap), a side press
 (horizontal, the fingers' underside pressed on the cap), and a random wander around the start.
-The press begins at `press_step` and is held to the end.
+The press begins at `press_step` and is held to the end. The contact geometry (fingertip frame)
+is what the booleans say: on the pads' ends for a fingertip contact, on the fingers' underside
+2 cm back for a side contact.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ SIDE_CONTACT_BACK = 0.02  # m: the cap sits this far back from the tips under th
 HOVER = 0.08  # m: the scripted approach pauses this high above the cap before descending
 DESCENT_STEPS = 12  # steps from the hover point down to the cap
 PRESS_RAMP_STEPS = 3  # steps to push the cap from contact to PRESS_DEPTH
+PRESS_FORCE = 40.0  # N: about what the scripted presses in the env hold at the cap's stop
 LINKS = ("panda_leftfinger", "panda_rightfinger")
 START_TIP = np.array([0.35, 0.0, 0.40])  # m: fingertips at the start pose, gripper vertical
 # Panda arm joint angles (radians) of a ready pose; teachers do not read joint angles, so the
@@ -88,6 +91,15 @@ def _record(
     extra: dict[str, Any] = {}
     if "joint_positions" in {field.name for field in fields(EpisodeRecord)}:
         extra["joint_positions"] = np.tile(READY_JOINTS, (steps, 1))
+    # Contact geometry in the fingertip frame (custom_behaviors.contact): the cap's top pushes
+    # straight up, on the pads' ends for a fingertip contact, on the fingers' underside
+    # SIDE_CONTACT_BACK behind the tips for a side contact alone.
+    up = np.column_stack([x_axis[:, 2], y_axis[:, 2], approach[:, 2]])
+    side_only = (side_contact & ~fingertip_contact)[:, None]
+    underside = np.array([FINGER_HALF_THICKNESS, 0.0, -SIDE_CONTACT_BACK])
+    extra["contact_point"] = np.where(side_only, underside, 0.0) * contact[:, None]
+    extra["contact_normal"] = np.where(contact[:, None], up, 0.0)
+    extra["contact_force"] = np.where(contact, PRESS_FORCE, 0.0)
     return EpisodeRecord(
         observations=observations.astype(np.float32),
         actions=actions.astype(np.float32),

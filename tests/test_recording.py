@@ -18,7 +18,7 @@ import pytest
 import rerun as rr
 from rerun.chunk import RrdReader
 
-from custom_behaviors.episode import EpisodeRecord
+from custom_behaviors.episode import CONTACT_FIELDS, EpisodeRecord
 from custom_behaviors.errors import UserError
 from custom_behaviors.recording import EpisodeTrace, record_episodes, traces_for_episodes, view_run
 from custom_behaviors.recording.series import FIT_SERIES_NAME, affine_fit
@@ -313,7 +313,23 @@ def test_sidecar_holds_the_same_arrays(
             loaded.episode.joint_positions, original.episode.joint_positions
         )
         np.testing.assert_array_equal(loaded.episode.side_contact, original.episode.side_contact)
+        for name in CONTACT_FIELDS:
+            np.testing.assert_array_equal(
+                getattr(loaded.episode, name), getattr(original.episode, name)
+            )
         assert loaded.episode.touching_links == original.episode.touching_links
+
+
+def test_a_sidecar_from_before_the_contact_geometry_reads_as_no_contact_measured(
+    recorded: Path, tmp_path: Path
+) -> None:
+    with np.load(recorded.with_suffix(".npz")) as data:
+        old = {key: data[key] for key in data.files if key.rsplit(".", 1)[-1] not in CONTACT_FIELDS}
+    path = tmp_path / "old.npz"
+    np.savez_compressed(path, **old)
+    episode = load_sidecar(path).traces[0].episode
+    assert episode.contact_point.shape == (len(episode), 3) and not episode.contact_point.any()
+    assert episode.contact_force.shape == (len(episode),) and not episode.contact_force.any()
 
 
 def test_record_refuses_a_reward_that_is_not_one_value_per_step(

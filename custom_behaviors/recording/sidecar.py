@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from custom_behaviors.cached_files import text_file
-from custom_behaviors.episode import EpisodeRecord
+from custom_behaviors.episode import CONTACT_FIELDS, EpisodeRecord
 from custom_behaviors.errors import UserError
 from custom_behaviors.recording.scene_model import SceneModel, shapes_from_json, shapes_to_json
 from custom_behaviors.recording.trace import EpisodeTrace
@@ -120,7 +120,12 @@ def load_sidecar(path: Path) -> SidecarContents:
     for index in range(int(stored["trace_count"])):
         key = f"trace{index}"
         episode = EpisodeRecord(
-            **{name: stored[f"{key}.episode.{name}"] for name in _ARRAY_FIELDS},
+            **{
+                name: stored[f"{key}.episode.{name}"]
+                for name in _ARRAY_FIELDS
+                # Sidecars written before the contact geometry read as no contact measured.
+                if name not in CONTACT_FIELDS or f"{key}.episode.{name}" in stored
+            },
             touching_links=tuple(
                 tuple(links) for links in json.loads(str(stored[f"{key}.episode.touching_links"]))
             ),
