@@ -31,6 +31,7 @@ HOVER_HEIGHT = 0.03  # m: the hover holds the fingertips this far above the cap'
 SLOW_SPEED = 0.25  # the slow press's actions are this fraction of the normal press's
 TILT_READY = np.radians(1.0)  # a tilted press descends once within this of its tilt
 TILT_SWEEP_DEG = (15.0, 30.0, 45.0, 60.0, 75.0)  # tilt 0 is the tip_vertical style group
+RANDOM_MIN_EPISODES = 10  # 45 pairs: enough to tell how many of them a teacher's scores tie
 
 Policy = Callable[[RobotTaskEnv, dict[str, Any]], np.ndarray]
 
@@ -116,51 +117,53 @@ def run_episode(env: RobotTaskEnv, policy: Policy, seed: int) -> EpisodeRecord:
 
 @dataclass(frozen=True)
 class ReferenceGroup:
-    """A kind of reference episode: its name in tables, one line on what it does, its policy."""
+    """A kind of reference episode: its name in tables, one line on what it does, its policy,
+    and the fewest episodes of it a set holds."""
 
     name: str
     description: str
     policy: Policy
+    min_episodes: int = 1
 
 
 REFERENCE_GROUPS: tuple[ReferenceGroup, ...] = (
-    ReferenceGroup("random", "uniform random actions: what early training sees", random_actions),
-    ReferenceGroup("tip_vertical style", "fingertips straight down, gripper vertical", tip_press),
     ReferenceGroup(
-        "side_press style", "fingers' underside, gripper parallel to the table", side_press
+        "random",
+        "uniform random actions (early training)",
+        random_actions,
+        min_episodes=RANDOM_MIN_EPISODES,
     ),
+    ReferenceGroup("tip_vertical style", "tips straight down, gripper vertical", tip_press),
+    ReferenceGroup("side_press style", "fingers' underside, gripper flat", side_press),
     *(
         ReferenceGroup(
-            f"tips tilt {tilt:g}",
-            f"fingertip press, gripper tilted {tilt:g} degrees from vertical",
-            fingertip_press(tilt),
+            f"tips tilt {tilt:g}", f"tip press, gripper tilted {tilt:g} deg", fingertip_press(tilt)
         )
         for tilt in TILT_SWEEP_DEG
     ),
     ReferenceGroup(
         "slow press",
-        f"vertical fingertip press at {SLOW_SPEED:g} of the speed",
+        f"vertical tip press at {SLOW_SPEED:g} speed",
         fingertip_press(speed=SLOW_SPEED),
     ),
     ReferenceGroup(
         "light press",
-        f"vertical fingertip press to {LIGHT_PUSH * 1000:g} mm, short of the stop (~4 N)",
+        f"vertical tip press {LIGHT_PUSH * 1000:g} mm deep, ~4 N",
         fingertip_press(push=LIGHT_PUSH),
     ),
     ReferenceGroup(
-        "hard press",
-        f"vertical fingertip press aimed {HARD_PUSH * 1000:g} mm deep, past the stop (~190 N)",
-        fingertip_press(push=HARD_PUSH),
+        "hard press", "vertical tip press past the stop, ~190 N", fingertip_press(push=HARD_PUSH)
     ),
-    ReferenceGroup("hover", f"fingertips held {HOVER_HEIGHT * 100:g} cm above the cap", hover),
+    ReferenceGroup("hover", f"tips held {HOVER_HEIGHT * 100:g} cm above the cap", hover),
 )
 
 
 def reference_episodes(
     env: RobotTaskEnv, groups: Sequence[ReferenceGroup], episodes: int, seed: int
 ) -> Iterator[tuple[ReferenceGroup, EpisodeRecord]]:
-    """Each group's `episodes` episodes, group by group; episode i of every group is seeded
-    `seed + i`, so every group presses the same button places."""
+    """Each group's episodes (`episodes`, or its `min_episodes` if more), group by group;
+    episode i of every group is seeded `seed + i`, so every group presses the same button
+    places."""
     for group in groups:
-        for index in range(episodes):
+        for index in range(max(episodes, group.min_episodes)):
             yield group, run_episode(env, group.policy, seed + index)
