@@ -15,7 +15,10 @@ from __future__ import annotations
 
 import abc
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from numbers import Real
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -29,6 +32,31 @@ SCORE_MAX = 10.0
 INTENT_TOLERANCE = 1e-6  # float round-off allowed outside [0, 1] before an intent is refused
 
 
+@dataclass(frozen=True)
+class RoundEpisode:
+    """One episode of a scoring round, stored in the scoring buffer before it is asked about."""
+
+    trajectory_id: int  # its row in the scoring buffer
+    episode_index: int  # the training loop's episode number
+    states: np.ndarray  # (T, obs_dim) observations as stored: what survives a killed process
+    actions: np.ndarray  # (T, act_dim) as stored
+    record: EpisodeRecord | None  # None when asked again after a resume: the kill lost it
+
+
+@dataclass(frozen=True)
+class ScoringRound:
+    """What the training loop hands `Teacher.score_round`: training waits until it returns."""
+
+    number: int  # scoring rounds of this run so far, this one included
+    episodes: tuple[RoundEpisode, ...]
+    buffer_path: Path  # the scoring buffer (SQLite); its folder is the run directory
+    # Validates one answer (a score in [0, 10], or None to skip) and commits it at once.
+    answer: Callable[[RoundEpisode, float | None], None]
+    # r_theta's return of a stored trajectory (states, actions); 0 before its first update.
+    predicted_return: Callable[[np.ndarray, np.ndarray], float]
+    switch_to_stage2: Callable[[], None]  # the schedule's slower stage, now and for good
+
+
 class Teacher(abc.ABC):
     """Scores whole episodes 0-10 in its own style.
 
@@ -37,12 +65,17 @@ class Teacher(abc.ABC):
     `satisfied` is the style's own success test, used for the metric 'style success'; by
     default it is plain task success.
 
-    The training loop calls `score` once for each episode chosen for scoring, after the episode
-    ends; eval calls `satisfied` on every evaluation episode.
+    At each scoring round the training loop stores the chosen episodes in the scoring buffer,
+    unanswered, then calls `score_round` once and waits; by default that calls `score` on each
+    episode in turn. Evaluation calls `score` and `satisfied` on every evaluation episode.
     """
 
     name: str  # set on the class; a wrapper (e.g. ImperfectTeacher) may refine it per instance
     description: str
+    # A person at a page: answers only through `score_round` (writing to the scoring buffer
+    # itself), sees a stored trajectory as a video, so a resumed run asks it again about episodes
+    # a killed round left unanswered, and cannot judge an episode alone (eval leaves it out).
+    interactive: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -65,6 +98,18 @@ class Teacher(abc.ABC):
     def satisfied(self, episode: EpisodeRecord) -> bool:
         """The style's own success test (metric 'style success'). Default: the task succeeded."""
         return episode.success
+
+    def score_round(self, scoring: ScoringRound) -> None:
+        """Answer a scoring round; called once a round, after its episodes are stored.
+
+        Default: `score` each episode in order and commit each answer before the next is asked,
+        exactly as a script always was. An episode without its record (asked again after a
+        resume) is left unanswered: a script needs the whole record, which the kill lost.
+        """
+        for episode in scoring.episodes:
+            if episode.record is not None:
+                what = f"episode {episode.episode_index}"
+                scoring.answer(episode, ask_score(self, episode.record, what))
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name!r}>"
@@ -91,7 +136,7 @@ def contract_problem(teacher: object) -> str | None:
     description = str(texts["description"])
     if "\n" in description.strip():
         return f"'description' must be one line, got {description!r}"
-    for attr in ("score", "satisfied"):
+    for attr in ("score", "satisfied", "score_round"):
         if not callable(getattr(teacher, attr, None)):
             return f"{attr!r} must be a method, got {getattr(teacher, attr, None)!r}"
     return None

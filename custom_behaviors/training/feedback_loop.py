@@ -1,11 +1,14 @@
 """The interactive loop: choose episodes, ask the teacher, store the scores, learn the reward.
 
-Independent of the RL library: it sees finished episodes and returns what happened. Every
-score is validated, then committed to SQLite before anything else uses it.
+Independent of the RL library: it sees finished episodes and returns what happened. A round's
+episodes are stored in SQLite first, unanswered, then the teacher answers the round; every
+answer is validated and committed before anything else uses it, so a run killed mid-round
+keeps the round's episodes and `--resume` asks a person only about the unanswered ones.
 """
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -15,7 +18,7 @@ from custom_behaviors.reward_learning.query_selection import select_queries
 from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.reward_learning.reward_model import RewardModel
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
-from custom_behaviors.teacher import Teacher, TeacherFailed, ask_score
+from custom_behaviors.teacher import RoundEpisode, ScoringRound, Teacher, TeacherFailed
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.rewards import LearnedReward, intent_source
 from custom_behaviors.training.schedule import ScoringSchedule
@@ -53,6 +56,8 @@ class FeedbackLoop:
             stage1_max_scores=config.stage1_max_scores,
         )
         self.candidates: list[tuple[int, EpisodeRecord]] = []
+        self.rounds = 0  # scoring rounds so far, resumed runs included
+        self._interrupted: list[RoundEpisode] | None = None  # read from SQLite on first use
         # A scripted teacher (without its noise) can score episodes nobody asked about, for free:
         # it measures how well r_theta ranks episodes it never trained on.
         self.fidelity_judge = intent_source(teacher)
@@ -76,12 +81,14 @@ class FeedbackLoop:
             "episode_index": self.episode_index,
             "rng": self.rng.bit_generator.state,
             "schedule": self.schedule.state_dict(),
+            "rounds": self.rounds,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.episode_index = int(state["episode_index"])
         self.rng.bit_generator.state = state["rng"]
         self.schedule.load_state_dict(state["schedule"])
+        self.rounds = int(state.get("rounds", 0))  # checkpoints before rounds were counted
 
     def on_episode(self, record: EpisodeRecord) -> tuple[dict[str, Any], dict[str, Any] | None]:
         """Take one finished episode. Returns its metrics, and a scoring round's if one ran."""
@@ -95,7 +102,7 @@ class FeedbackLoop:
             "success": record.success,
         }
         to_score = self.schedule.episode_finished(self.scores_used)
-        if to_score == 0:
+        if to_score == 0 and not self.interrupted_round():
             return episode_metrics, None
         round_metrics = self.scoring_round(to_score)
         return episode_metrics, round_metrics
@@ -112,39 +119,28 @@ class FeedbackLoop:
         return max(every, self.config.query_pool)
 
     def scoring_round(self, k: int) -> dict[str, Any]:
-        """Score k of the episodes since the last round, then update the reward model."""
+        """Score k of the episodes since the last round, then update the reward model.
+
+        The k are stored in the scoring buffer first, unanswered, with any a killed round left
+        unanswered for an interactive teacher ahead of them; then the teacher answers them all
+        at once (`Teacher.score_round`) and training waits.
+        """
         pool = self.candidates[-self._pool_size() :]
-        pool = [(index, record) for index, record in pool if not self.buffer.is_answered(index)]
+        stored = self._stored_episode_indices()
+        pool = [(index, record) for index, record in pool if index not in stored]
         returns = np.array([self.learned_return(record) for _, record in pool])
         fidelity = self.held_out_fidelity(returns, [record for _, record in pool])
         method = self.config.query_selection if self.learned.trained else "random"
         picks = select_queries(returns, k, self.rng, method=method) if pool else []
-        given: list[float] = []
-        for pick in picks:
-            index, record = pool[int(pick)]
-            try:
-                score = ask_score(self.teacher, record, f"episode {index}")
-            except TeacherFailed as failure:
-                raise TeacherFailed(
-                    f"{failure}. Every score given before it is saved ({self.scores_used} in "
-                    f"{self.buffer.path}); fix the teacher, then "
-                    f"`custom-behaviors train --resume {self.buffer.path.parent}`"
-                ) from failure.__cause__
-            trajectory = self.buffer.add_trajectory(
-                record.observations,
-                record.actions,
-                {"success": record.success},
-                episode_index=index,
-            )
-            # The buffer validates the score (the one place that does) and commits it at once.
-            self.buffer.record_score(trajectory, score, self.teacher.name)
-            if score is not None:
-                given.append(score)
+        episodes = [*self.interrupted_round(), *(self._store(*pool[int(p)]) for p in picks)]
+        self._interrupted = []
+        given = self.ask(episodes)
         if not self.config.query_pool:
             self.candidates = []  # the paper's pool: only the episodes since the last round
         self.schedule.round_scored(given)
         metrics: dict[str, Any] = {
-            "scored_episodes": [pool[int(p)][0] for p in picks],
+            "round": self.rounds,
+            "scored_episodes": [episode.episode_index for episode in episodes],
             "scores": given,
             "scores_used": self.scores_used,
             "stage": self.schedule.stage,
@@ -153,6 +149,65 @@ class FeedbackLoop:
             metrics["reward_fidelity"] = fidelity
         metrics.update(self.update_reward_model())
         return metrics
+
+    def _store(self, index: int, record: EpisodeRecord) -> RoundEpisode:
+        trajectory = self.buffer.add_trajectory(
+            record.observations, record.actions, {"success": record.success}, episode_index=index
+        )
+        return RoundEpisode(trajectory, index, record.observations, record.actions, record)
+
+    def _stored_episode_indices(self) -> set[int]:
+        """Episodes already in the scoring buffer: answered, or stored by an unfinished round."""
+        return {episode.episode_index for episode in self.interrupted_round()} | {
+            index for index, _ in self.candidates if self.buffer.is_answered(index)
+        }
+
+    def interrupted_round(self) -> list[RoundEpisode]:
+        """Episodes a killed round stored but left unanswered, for an interactive teacher (a
+        person sees them as videos of the stored states); [] for a script, which needs the
+        whole record and so keeps its behaviour: such an episode is never asked about again."""
+        if self._interrupted is None:
+            self._interrupted = []
+            if self.teacher.interactive:
+                for trajectory_id in self.buffer.unanswered():
+                    stored = self.buffer.trajectory(trajectory_id)
+                    index = -1 if stored.episode_index is None else stored.episode_index
+                    self._interrupted.append(
+                        RoundEpisode(trajectory_id, index, stored.states, stored.actions, None)
+                    )
+        return self._interrupted
+
+    def ask(self, episodes: list[RoundEpisode]) -> list[float]:
+        """The teacher's answers to one round, committed as given; returns the scores (skips and
+        episodes left unanswered left out), each its latest revision, in the round's order."""
+        self.rounds += 1
+        scoring = ScoringRound(
+            number=self.rounds,
+            episodes=tuple(episodes),
+            buffer_path=self.buffer.path,
+            answer=self._commit_answer,
+            predicted_return=self._predicted_return,
+            switch_to_stage2=self.schedule.switch_to_stage2,
+        )
+        try:
+            self.teacher.score_round(scoring)
+        except TeacherFailed as failure:
+            raise TeacherFailed(
+                f"{failure}. Every score given before it is saved ({self.scores_used} in "
+                f"{self.buffer.path}); fix the teacher, then "
+                f"`custom-behaviors train --resume {self.buffer.path.parent}`"
+            ) from failure.__cause__
+        answers = [self.buffer.history(episode.trajectory_id) for episode in episodes]
+        return [events[-1].score for events in answers if events and events[-1].score is not None]
+
+    def _commit_answer(self, episode: RoundEpisode, score: float | None) -> None:
+        # The buffer validates the score (the one place that does) and commits it at once.
+        self.buffer.record_score(episode.trajectory_id, score, self.teacher.name)
+
+    def _predicted_return(self, states: np.ndarray, actions: np.ndarray) -> float:
+        if not self.learned.trained:
+            return 0.0
+        return float(self.model.predict_rewards(states, actions).sum())
 
     def held_out_fidelity(self, returns: np.ndarray, pool: list[EpisodeRecord]) -> float | None:
         """Reward fidelity (DESIGN.md): Kendall tau between r_theta's returns of this round's
@@ -168,4 +223,8 @@ class FeedbackLoop:
         scored = self.buffer.scored()
         if len(scored) < 2 or self.config.reward_updates == 0:
             return {}
-        return self.learned.update(scored, self.config.reward_updates, self.rng)
+        started = time.perf_counter()
+        metrics = self.learned.update(scored, self.config.reward_updates, self.rng)
+        # The reward model's share of a run's wall time (issue 11) is read from these.
+        metrics["reward_update_seconds"] = round(time.perf_counter() - started, 3)
+        return metrics

@@ -51,6 +51,11 @@ class ScoringSchedule:
         if self.stage == 1 and scores and sum(scores) / len(scores) >= self.stage2_switch:
             self.stage = 2
 
+    def switch_to_stage2(self) -> None:
+        """Move to stage 2 now, for good: a person may judge the robot good enough before a
+        round's mean reaches the switch (the paper lets its users do so)."""
+        self.stage = 2
+
     def state_dict(self) -> dict[str, Any]:
         """What a checkpoint keeps; the stage sizes come back from the run's config."""
         return {"stage": self.stage, "episodes_since_round": self.episodes_since_round}
