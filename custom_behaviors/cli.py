@@ -9,7 +9,9 @@ from dataclasses import fields
 from pathlib import Path
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.human.options import add_page_flags
 from custom_behaviors.sweep.commands import add_sweep_commands
+from custom_behaviors.teacher_check_command import add_check_teacher_command
 from custom_behaviors.training.config import TrainConfig
 
 
@@ -139,6 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     train.set_defaults(handler=_train)
+    add_page_flags(train)
 
     evaluate = commands.add_parser(
         "eval", help="success and style success of trained policies under teachers"
@@ -169,6 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     teachers = commands.add_parser("teachers", help="list the installed teachers")
     teachers.set_defaults(handler=_teachers)
     add_sweep_commands(commands)
+    add_check_teacher_command(commands)
     return parser
 
 

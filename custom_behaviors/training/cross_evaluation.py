@@ -26,6 +26,15 @@ def evaluate_runs(
         raise UserError(f"--episodes {episodes}: expected a positive number")
     specs = list(teacher_specs) if teacher_specs else list(registry.registered("teachers"))
     teachers = [load_teacher(spec) for spec in specs]
+    if not teacher_specs:  # by default, those that can judge an episode alone
+        teachers = [teacher for teacher in teachers if not teacher.interactive]
+    for teacher in teachers:
+        if teacher.interactive:
+            raise UserError(
+                f"teacher {teacher.name!r} is a person scoring on the page during training; "
+                "eval cannot ask them about its episodes. Judge by a scripted teacher "
+                "(custom-behaviors teachers lists them), or leave --teacher out"
+            )
     rows, matrix = [], []
     for path in run_paths:
         run = RunDirectory.open(path)

@@ -7,6 +7,7 @@ for a teacher with no per-step intent, is found here, not after config.json was 
 from __future__ import annotations
 
 from custom_behaviors import registry
+from custom_behaviors.errors import UserError
 from custom_behaviors.teacher import load_teacher
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.rewards import TrueReward
@@ -18,5 +19,10 @@ def check_plugins(config: TrainConfig) -> None:
     teacher = load_teacher(config.teacher)
     registry.load("tasks", config.task)
     registry.load("robots", config.robot)
+    if teacher.interactive and config.teacher_noise:
+        raise UserError(
+            f"--teacher-noise imitates a person's imperfections; {config.teacher!r} is a person "
+            "already: drop --teacher-noise"
+        )
     if config.reward == "true":
         TrueReward(teacher)  # refuses a teacher with no per-step intent

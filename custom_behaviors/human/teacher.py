@@ -1,0 +1,174 @@
+"""`--teacher human`: you score each round's episodes on a local web page; training waits.
+
+At the first scoring round the teacher starts the page's server (127.0.0.1 by default; see
+options.py) and prints its address; at each round it renders the round's videos in worker
+processes, picks each episode's 4 scored references, opens the round on the page and waits
+until every episode of it has an answer. The page's server commits each answer to SQLite as
+it is given, so a kill loses none and `train --resume RUN` asks only about the rest.
+"""
+
+from __future__ import annotations
+
+import atexit
+import json
+import os
+import sys
+import threading
+import time
+import webbrowser
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from custom_behaviors.episode import EpisodeRecord
+from custom_behaviors.human.options import PAGE
+from custom_behaviors.human.references import references_for
+from custom_behaviors.human.render import Renderer, check_video_support
+from custom_behaviors.human.server import PageServer
+from custom_behaviors.human.state import OpenRound, PageState
+from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
+from custom_behaviors.teacher import ScoringRound, Teacher
+from custom_behaviors.training.run_directory import RunDirectory
+
+EVAL_VIDEOS = 2  # evaluation episodes shown on the page, the first of each evaluation
+
+
+def _say(message: str) -> None:
+    tqdm.write(message, file=sys.stderr)  # above the progress bar, not through it
+
+
+def has_display() -> bool:
+    """A browser can open here: a display, and not a CI run."""
+    display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    return bool(display) and not os.environ.get("CI")
+
+
+class HumanTeacher(Teacher):
+    name = "human"
+    description = "you: score episodes 0-10 on a local web page, each beside 4 scored references"
+    interactive = True
+
+    def __init__(self) -> None:
+        self._page: PageState | None = None
+        self._server: PageServer | None = None
+        self._db: ScoringBuffer | None = None  # the training thread's own connection
+        self._labels: tuple[str, ...] = ()
+        self._evaluation: list[np.ndarray] = []  # the evaluation being judged, its first states
+        self._evaluations = 0
+        self._judging = False  # between an evaluation's `score` calls and its `satisfied` calls
+
+    def score(self, episode: EpisodeRecord) -> None:
+        """A person is not asked about evaluation episodes (eval leaves this teacher out): no
+        score, so evaluation reads task success. The first ones become the page's videos."""
+        if not self._judging:  # evaluation asks `score` of each episode, then `satisfied`
+            self._judging, self._evaluation = True, []
+            self._evaluations += 1
+        if len(self._evaluation) < EVAL_VIDEOS:
+            self._evaluation.append(episode.observations)
+            self._render_evaluation()
+        return None
+
+    def satisfied(self, episode: EpisodeRecord) -> bool:
+        self._judging = False
+        return episode.success
+
+    def _render_evaluation(self) -> None:
+        if self._page is None:
+            return  # before the first round there is no page yet
+        for k, states in enumerate(self._evaluation):
+            name = f"eval_{self._evaluations}_{k}"
+            self._page.renderer.submit(name, states)
+            if name not in self._page.eval_videos:
+                self._page.eval_videos = [*self._page.eval_videos, name][-EVAL_VIDEOS:]
+
+    def _start(self, buffer_path: Path) -> PageState:
+        check_video_support()
+        run_dir = buffer_path.parent
+        config = RunDirectory(run_dir).config()
+        renderer = Renderer(run_dir / "videos", config.robot, config.task)
+        page = PageState(run_dir, self.name, renderer, PAGE.host)
+        from custom_behaviors.env import RobotTaskEnv
+
+        env = RobotTaskEnv(robot=config.robot, task=config.task)
+        self._labels = tuple(env.observation_labels)
+        env.close()
+        self._server = PageServer(page, PAGE)
+        self._server.start()
+        atexit.register(self.close)
+        self._db = ScoringBuffer(buffer_path)
+        self._page = page
+        # For scripts that drive the page (tests, benchmarks/human_page.py); the token too.
+        (run_dir / "page.json").write_text(json.dumps({"url": self._server.url}))
+        exposed = " (exposed: anyone with the token can score)" if PAGE.exposed else ""
+        _say(f"scoring page: {self._server.url}{exposed}")
+        if PAGE.open_browser and has_display():
+            threading.Thread(target=webbrowser.open, args=(self._server.url,), daemon=True).start()
+        self._render_evaluation()
+        return page
+
+    def score_round(self, scoring: ScoringRound) -> None:
+        """Render, pick references, open the round on the page, and wait for its answers."""
+        page = self._page or self._start(scoring.buffer_path)
+        assert self._db is not None and self._server is not None
+        opened = time.perf_counter()
+        waits: dict[str, float] = {}
+        names = [f"traj_{episode.trajectory_id}" for episode in scoring.episodes]
+
+        def rendered(name: str, seconds: float) -> None:
+            waits[name] = seconds
+
+        for episode, name in zip(scoring.episodes, names):
+            page.renderer.submit(name, episode.states, rendered)
+        scored = self._db.scored()
+        references = references_for(
+            [(e.states, e.actions) for e in scoring.episodes],
+            scored,
+            self._labels,
+            scoring.predicted_return,
+        )
+        for ref in (ref for refs in references for ref in refs):  # drawn before, unless lost
+            if not page.renderer.ready(f"traj_{ref.trajectory_id}"):
+                states = self._db.trajectory(ref.trajectory_id).states
+                page.renderer.submit(f"traj_{ref.trajectory_id}", states)
+        page.open_round(
+            OpenRound(
+                number=scoring.number,
+                trajectory_ids=[e.trajectory_id for e in scoring.episodes],
+                episode_index={e.trajectory_id: e.episode_index for e in scoring.episodes},
+                references={e.trajectory_id: r for e, r in zip(scoring.episodes, references)},
+                switch_to_stage2=scoring.switch_to_stage2,
+            )
+        )
+        done = page.round_done()
+        if all(self._db.history(e.trajectory_id) for e in scoring.episodes):
+            done.set()  # answered before a restart, between storing and asking
+        _say(
+            f"scoring round {scoring.number}: {len(scoring.episodes)} episodes to score at "
+            f"{self._server.url} - training waits"
+        )
+        while not done.wait(timeout=0.5):  # short waits, so Ctrl-C lands
+            pass
+        ready = [waits[n] for n in names if n in waits]
+        wait = {  # None: a video was not drawn before the round was answered
+            "round": scoring.number,
+            "episodes": len(names),
+            "first_video_s": round(min(ready), 2) if ready else None,
+            "all_videos_s": round(max(ready), 2) if len(ready) == len(names) else None,
+            "round_s": round(time.perf_counter() - opened, 2),
+        }
+        page.render_waits.append(wait)
+        RunDirectory(page.run_dir).log("page_round", **wait)  # what rendering made you wait
+        _say(
+            f"scoring round {scoring.number} scored in {wait['round_s']:.1f} s (videos ready "
+            f"after {wait['first_video_s']} s first, {wait['all_videos_s']} s all)"
+        )
+
+    def close(self) -> None:
+        """Stop the page's server and its render workers (at exit; idempotent)."""
+        if self._server is not None:
+            self._server.stop()
+            self._server = None
+        if self._page is not None:
+            self._page.renderer.close()
+        self._db = None  # its thread closes it with the process; SQLite refuses others
