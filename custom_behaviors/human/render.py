@@ -25,7 +25,7 @@ from custom_behaviors.errors import UserError
 WIDTH, HEIGHT = 320, 240  # pixels; multiples of 16, as H.264's macroblocks want
 STRIDE = 2  # every 2nd control step: 12 frames a second of the 24 Hz episode, drawn twice as fast
 FPS = 12  # so a 100-step episode plays for 4.2 s, its own length
-CAMERA_TARGET = (0.45, 0.0, 0.12)  # metres, world: one view for every video, so they compare
+CAMERA_TARGET = (0.42, 0.0, 0.22)  # metres, world: one view for every video, so they compare
 WORKERS = 2  # the machines here have 2 cores; training waits while a round renders
 # So a person tells the hand's side from its fingertips: links named so are drawn in colour.
 LINK_COLOURS = {"finger": (0.95, 0.55, 0.1, 1.0), "hand": (0.25, 0.25, 0.3, 1.0)}
@@ -168,7 +168,11 @@ class Renderer:
         self, name: str, states: np.ndarray, done: Callable[[str, float], None] | None = None
     ) -> None:
         """Draw `states` to RUN/videos/NAME.mp4 unless it is there or already on its way."""
-        if self.ready(name) or name in self._pending:
+        if self.ready(name):
+            if done is not None:
+                done(name, 0.0)  # drawn before (e.g. before a restart): no wait
+            return
+        if name in self._pending:
             return
         asked = time.perf_counter()
         future = self._pool.submit(

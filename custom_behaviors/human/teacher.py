@@ -112,12 +112,25 @@ class HumanTeacher(Teacher):
         page = self._page or self._start(scoring.buffer_path)
         assert self._db is not None and self._server is not None
         opened = time.perf_counter()
-        waits: dict[str, float] = {}
         names = [f"traj_{episode.trajectory_id}" for episode in scoring.episodes]
+        # What rendering makes the person wait: seconds from the round's start to its first
+        # video and to its last, filled in as the workers finish (shown live on the page).
+        wait: dict[str, float | int | None] = {
+            "round": scoring.number,
+            "episodes": len(names),
+            "first_video_s": None,
+            "all_videos_s": None,
+        }
+        done_names: set[str] = set()
 
         def rendered(name: str, seconds: float) -> None:
-            waits[name] = seconds
+            done_names.add(name)
+            if wait["first_video_s"] is None:
+                wait["first_video_s"] = round(seconds, 2)
+            if len(done_names) == len(names):
+                wait["all_videos_s"] = round(seconds, 2)
 
+        page.render_waits.append(wait)
         for episode, name in zip(scoring.episodes, names):
             page.renderer.submit(name, episode.states, rendered)
         scored = self._db.scored()
@@ -149,16 +162,8 @@ class HumanTeacher(Teacher):
         )
         while not done.wait(timeout=0.5):  # short waits, so Ctrl-C lands
             pass
-        ready = [waits[n] for n in names if n in waits]
-        wait = {  # None: a video was not drawn before the round was answered
-            "round": scoring.number,
-            "episodes": len(names),
-            "first_video_s": round(min(ready), 2) if ready else None,
-            "all_videos_s": round(max(ready), 2) if len(ready) == len(names) else None,
-            "round_s": round(time.perf_counter() - opened, 2),
-        }
-        page.render_waits.append(wait)
-        RunDirectory(page.run_dir).log("page_round", **wait)  # what rendering made you wait
+        wait["round_s"] = round(time.perf_counter() - opened, 2)
+        RunDirectory(page.run_dir).log("page_round", **wait)  # None: not drawn by then
         _say(
             f"scoring round {scoring.number} scored in {wait['round_s']:.1f} s (videos ready "
             f"after {wait['first_video_s']} s first, {wait['all_videos_s']} s all)"

@@ -135,7 +135,9 @@ function drawCurve(evaluations) {
     <text x="2" y="${y(1) + 4}" font-size="10">100%</text><text x="8" y="${y(0) + 4}" font-size="10">0%</text>
     <text x="${W - 8}" y="${H - 4}" font-size="10" text-anchor="end">${maxSteps} env steps</text>
     <polyline fill="none" stroke="#2980b9" stroke-width="2" points="${line("success")}"/>
-    <polyline fill="none" stroke="#c0392b" stroke-width="2" points="${line("style_success")}"/>`;
+    <polyline fill="none" stroke="#c0392b" stroke-width="2" points="${line("style_success")}"/>` +
+    evaluations.map((e) => `<circle cx="${x(e.env_steps)}" cy="${y(e.success || 0)}" r="3" fill="#2980b9"/>` +
+      `<circle cx="${x(e.env_steps)}" cy="${y(e.style_success || 0)}" r="3" fill="#c0392b"/>`).join("");
 }
 
 function drawScored() {
@@ -198,6 +200,7 @@ async function send(path, body) {
     }
   } finally {
     busy = false;
+    if ($("scored").contains(document.activeElement)) document.activeElement.blur(); // redraw it
     await refresh();
   }
 }
