@@ -15,6 +15,7 @@ from pathlib import Path
 import gymnasium
 
 from custom_behaviors import registry
+from custom_behaviors.teacher import load_teacher_class
 from custom_behaviors.training import run_directory as layout
 from custom_behaviors.training.agents import load_agent
 from custom_behaviors.training.evaluation import judge, run_policy
@@ -25,7 +26,12 @@ ENV_ID = "custom_behaviors/PushButton-v0"  # registered by the package, as gymna
 
 
 def installed_teachers() -> list[str]:
-    return list(registry.registered("teachers"))
+    """The installed teachers that can judge an episode alone (not a person at the page)."""
+    return [
+        name
+        for name in registry.registered("teachers")
+        if not getattr(load_teacher_class(name), "interactive", False)
+    ]
 
 
 def own_style_success(run: RunDirectory) -> tuple[str, float] | None:
@@ -62,8 +68,11 @@ def cross_style_success(path: Path, episodes: int) -> dict[str, float]:
     own = own_style_success(run)
     if not summaries or own is None or not (path / layout.FINAL_MODEL).is_file():
         return {}
-    figures = cached(path, episodes) or {}
-    missing = [name for name in installed_teachers() if name != own[0] and name not in figures]
+    judges = installed_teachers()
+    figures = {
+        name: value for name, value in (cached(path, episodes) or {}).items() if name in judges
+    }
+    missing = [name for name in judges if name != own[0] and name not in figures]
     if missing:
         config = run.config()
         # The run's own robot and task, where the config names them.
