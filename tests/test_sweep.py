@@ -285,3 +285,14 @@ def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
         ["total_steps=500", "1"],
         ["total_steps=1500", "1"],
     ]
+
+
+def test_a_finished_seed_holds_its_last_value_and_a_running_one_is_left_out() -> None:
+    from custom_behaviors.sweep.curves import seed_band
+
+    done = [{"env_steps": 5, "style_success": 1.0}]
+    running = [{"env_steps": 5, "style_success": 0.0}, {"env_steps": 10, "style_success": 0.5}]
+    slow = [{"env_steps": 5, "style_success": 0.0}]
+    x, median, low, high = seed_band([done, running, slow], "env_steps", [True, False, False])
+    assert list(x) == [5, 10]
+    assert list(median) == [0.0, 0.75] and list(low) == [0.0, 0.5] and list(high) == [1.0, 1.0]

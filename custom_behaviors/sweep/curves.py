@@ -2,8 +2,10 @@
 
 One line per setting: the median over its seeds, with the min-max band. Seeds are evaluated at
 the same env steps but not at the same scores used, so each seed's curve is read as a step
-function (its latest evaluation at or before x) on the union of the seeds' x values; past a
-seed's last evaluation it is left out rather than guessed.
+function (its latest evaluation at or before x) on the union of the seeds' x values. Past its
+last evaluation a finished seed keeps its final value (a run that stopped satisfied stays at
+its style success, and the median is not left to the slower seeds); a seed still training is
+left out there rather than guessed.
 """
 
 from __future__ import annotations
@@ -17,8 +19,11 @@ import numpy as np
 AXES = (("env_steps", "env steps"), ("scores_used", "scores used"))
 
 
-def seed_band(runs: Sequence[Sequence[dict[str, Any]]], x_key: str) -> tuple[np.ndarray, ...]:
-    """x, median, min and max of style success over seeds (NaN where no seed has a value)."""
+def seed_band(
+    runs: Sequence[Sequence[dict[str, Any]]], x_key: str, ended: Sequence[bool] | None = None
+) -> tuple[np.ndarray, ...]:
+    """x, median, min and max of style success over seeds (NaN where no seed has a value);
+    `ended[i]`: seed i finished, so its last value holds to the end of the axis."""
     xs = np.unique(np.concatenate([[row[x_key] for row in rows] for rows in runs]))
     values = np.full((len(runs), len(xs)), np.nan)
     for index, rows in enumerate(runs):
@@ -26,7 +31,7 @@ def seed_band(runs: Sequence[Sequence[dict[str, Any]]], x_key: str) -> tuple[np.
         x = np.array([rows[i][x_key] for i in order], dtype=float)
         y = np.array([rows[i]["style_success"] for i in order], dtype=float)
         latest = np.searchsorted(x, xs, side="right") - 1
-        inside = (latest >= 0) & (xs <= x[-1])
+        inside = (latest >= 0) & ((xs <= x[-1]) | bool(ended is not None and ended[index]))
         values[index, inside] = y[latest[inside]]
     with np.errstate(all="ignore"):
         counted = ~np.all(np.isnan(values), axis=0)
@@ -39,8 +44,13 @@ def seed_band(runs: Sequence[Sequence[dict[str, Any]]], x_key: str) -> tuple[np.
         )
 
 
-def plot_curves(settings: dict[str, Sequence[Sequence[dict[str, Any]]]], path: Path) -> None:
-    """Write the two panels to `path` (PNG); settings without evaluations yet are left out."""
+def plot_curves(
+    settings: dict[str, Sequence[Sequence[dict[str, Any]]]],
+    path: Path,
+    ended: dict[str, Sequence[bool]] | None = None,
+) -> None:
+    """Write the two panels to `path` (PNG); settings without evaluations yet are left out.
+    `ended[name][i]`: seed i of that setting finished (see `seed_band`)."""
     import matplotlib
 
     matplotlib.use("Agg")  # files only: no display on a cluster node or in CI
@@ -51,7 +61,7 @@ def plot_curves(settings: dict[str, Sequence[Sequence[dict[str, Any]]]], path: P
         for index, (name, runs) in enumerate(settings.items()):
             if not runs:
                 continue
-            x, median, low, high = seed_band(runs, x_key)
+            x, median, low, high = seed_band(runs, x_key, (ended or {}).get(name))
             color = f"C{index % 10}"
             axis.plot(x, 100 * median, color=color, label=f"{name} ({len(runs)} seeds)")
             axis.fill_between(x, 100 * low, 100 * high, color=color, alpha=0.2, linewidth=0)

@@ -32,6 +32,7 @@ class SettingResult:
     seeds: int = 0
     finished: int = 0
     evaluations: list[list[dict[str, Any]]] = field(default_factory=list)  # per seed with any
+    ended: list[bool] = field(default_factory=list)  # per seed in `evaluations`: it finished
     first_success: list[dict[str, Any]] = field(default_factory=list)  # per seed that reached it
     final: dict[str, list[float]] = field(default_factory=dict)  # teacher -> per finished seed
 
@@ -46,6 +47,7 @@ def collect(out: Path, cross_episodes: int) -> list[SettingResult]:
         evaluations = evaluation_history(path)
         if evaluations:
             result.evaluations.append(evaluations)
+            result.ended.append(is_finished(path))
         reached = [row for row in evaluations if row["style_success"] >= STYLE_TARGET]
         if reached:
             result.first_success.append(reached[0])
@@ -120,5 +122,7 @@ def write_report(out: Path, cross_episodes: int) -> tuple[str, Path, Path]:
     )
     report, curves = Path(out) / REPORT_FILE, Path(out) / CURVES_FILE
     report.write_text(f"{text}\n\n{textwrap.fill(note, 100)}\n")
-    plot_curves({r.name: r.evaluations for r in results}, curves)
+    plot_curves(
+        {r.name: r.evaluations for r in results}, curves, {r.name: r.ended for r in results}
+    )
     return text, report, curves
