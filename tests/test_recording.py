@@ -464,7 +464,9 @@ def _free_port() -> int:
         return int(probe.getsockname()[1])
 
 
-def test_view_serves_the_web_viewer_until_stopped(run_dir: Path) -> None:
+def test_view_serves_the_web_viewer_until_stopped(
+    run_dir: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     stop, web_port = threading.Event(), _free_port()
     done: list[Path] = []
     server = threading.Thread(
@@ -497,6 +499,7 @@ def test_view_serves_the_web_viewer_until_stopped(run_dir: Path) -> None:
         stop.set()
         server.join(timeout=10.0)
     assert not server.is_alive() and done == [run_dir / "recordings" / "view.rrd"]
+    assert f"open http://127.0.0.1:{web_port}/?url=rerun%2Bhttp" in capsys.readouterr().out
 
 
 def test_reward_plot_script_draws_a_png_from_a_sidecar(

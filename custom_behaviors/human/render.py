@@ -4,17 +4,17 @@ Nothing is re-simulated: each frame puts the arm at the joint angles the observa
 (entries joint1..joint7), the button where it was (button_x/y/z) with its cap pushed down by
 press_depth, and asks PyBullet's CPU TinyRenderer for a picture. So any stored trajectory can
 be drawn again after a restart, and the training process never renders: the work runs in
-worker processes (PyBullet holds the GIL while it draws), and the files go to RUN/videos/.
+worker processes (PyBullet holds the GIL while it draws; workers.py runs them), and the files
+go to RUN/videos/.
 """
 
 from __future__ import annotations
 
-import concurrent.futures
 import copy
-import multiprocessing
+import json
 import os
+import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +26,6 @@ WIDTH, HEIGHT = 320, 240  # pixels; multiples of 16, as H.264's macroblocks want
 STRIDE = 2  # every 2nd control step: 12 frames a second of the 24 Hz episode, drawn twice as fast
 FPS = 12  # so a 100-step episode plays for 4.2 s, its own length
 CAMERA_TARGET = (0.42, 0.0, 0.22)  # metres, world: one view for every video, so they compare
-WORKERS = 2  # the machines here have 2 cores; training waits while a round renders
 # So a person tells the hand's side from its fingertips: links named so are drawn in colour.
 LINK_COLOURS = {"finger": (0.95, 0.55, 0.1, 1.0), "hand": (0.25, 0.25, 0.3, 1.0)}
 ARM_COLOUR = (0.85, 0.85, 0.85, 1.0)
@@ -101,11 +100,6 @@ def _scene(robot: str, task: str) -> _Scene:
     return _scenes[(robot, task)]
 
 
-def warm_up(robot: str, task: str) -> None:
-    """Load the scene in a worker before the first video is asked for (about a second)."""
-    _scene(robot, task)
-
-
 def render_video(states: np.ndarray, path: str, robot: str, task: str) -> float:
     """Draw one stored trajectory (T, obs_dim) to an H.264 mp4 at `path`; returns seconds spent.
 
@@ -139,64 +133,26 @@ def render_video(states: np.ndarray, path: str, robot: str, task: str) -> float:
     return time.perf_counter() - started
 
 
-class Renderer:
-    """Worker processes that draw videos into one folder; `submit` returns at once.
-
-    `done(name, seconds)` is called (from a pool thread) when a video is written, with the
-    seconds from `submit` to the file being there: the wait a person sees.
-    """
-
-    def __init__(self, folder: Path, robot: str, task: str) -> None:
-        self.folder = Path(folder)
-        self.folder.mkdir(parents=True, exist_ok=True)
-        self.robot, self.task = robot, task
-        # spawn, not fork: the training process holds torch's and the page server's threads.
-        self._pool = concurrent.futures.ProcessPoolExecutor(
-            WORKERS, mp_context=multiprocessing.get_context("spawn")
-        )
-        self._pending: dict[str, concurrent.futures.Future[float]] = {}
-        for _ in range(WORKERS):
-            self._pool.submit(warm_up, robot, task)
-
-    def path(self, name: str) -> Path:
-        return self.folder / f"{name}.mp4"
-
-    def ready(self, name: str) -> bool:
-        return self.path(name).is_file()
-
-    def submit(
-        self, name: str, states: np.ndarray, done: Callable[[str, float], None] | None = None
-    ) -> None:
-        """Draw `states` to RUN/videos/NAME.mp4 unless it is there or already on its way."""
-        if self.ready(name):
-            if done is not None:
-                done(name, 0.0)  # drawn before (e.g. before a restart): no wait
-            return
-        if name in self._pending:
-            return
-        asked = time.perf_counter()
-        future = self._pool.submit(
-            render_video, np.asarray(states), str(self.path(name)), self.robot, self.task
-        )
-        self._pending[name] = future
-
-        def finished(result: concurrent.futures.Future[float]) -> None:
-            if result.exception() is None:  # a failed one stays, for `error` to tell
-                self._pending.pop(name, None)
-                if done is not None:
-                    done(name, time.perf_counter() - asked)
-
-        future.add_done_callback(finished)
-
-    def error(self, name: str) -> str | None:
-        """Why the video `name` could not be drawn, if it failed (its future is kept)."""
-        future = self._pending.get(name)
-        if future is not None and future.done() and future.exception() is not None:
-            return f"{type(future.exception()).__name__}: {future.exception()}"
-        return None
-
-    def close(self) -> None:
-        self._pool.shutdown(wait=False, cancel_futures=True)
+def serve_jobs(robot: str, task: str) -> None:
+    """A render worker's loop (workers.py starts it): one JSON job a line on stdin, one JSON
+    reply a line on the original stdout; anything PyBullet's C code prints goes to stderr."""
+    replies = os.fdopen(os.dup(1), "w", buffering=1)
+    os.dup2(2, 1)
+    try:
+        _scene(robot, task)
+        replies.write(json.dumps({"ready": True}) + "\n")
+    except Exception as error:  # noqa: BLE001 - told to the parent, which shows it
+        replies.write(json.dumps({"error": f"{type(error).__name__}: {error}"}) + "\n")
+        return
+    for line in sys.stdin:  # ends when the training process closes the pipe, or dies
+        job = json.loads(line)
+        try:
+            seconds = render_video(np.load(job["states"]), job["out"], robot, task)
+            replies.write(json.dumps({"name": job["name"], "seconds": seconds}) + "\n")
+        except Exception as error:  # noqa: BLE001
+            replies.write(json.dumps({"name": job["name"], "error": f"{error}"}) + "\n")
+        finally:
+            Path(job["states"]).unlink(missing_ok=True)
 
 
 def check_video_support() -> None:
@@ -211,3 +167,7 @@ def check_video_support() -> None:
             f"the scoring page draws videos with imageio and imageio-ffmpeg ({error}); "
             "install them: pip install imageio imageio-ffmpeg"
         ) from None
+
+
+if __name__ == "__main__":
+    serve_jobs(sys.argv[1], sys.argv[2])

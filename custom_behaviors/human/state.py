@@ -18,7 +18,7 @@ from typing import Any
 
 from custom_behaviors.human.progress import rerun_view, run_progress
 from custom_behaviors.human.references import Reference
-from custom_behaviors.human.render import Renderer
+from custom_behaviors.human.workers import Renderer
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 
 SCORE_RULE = "a score is a number from 0 to 10 in half points (e.g. 7.5)"

@@ -24,9 +24,10 @@ from tqdm import tqdm
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.human.options import PAGE
 from custom_behaviors.human.references import references_for
-from custom_behaviors.human.render import Renderer, check_video_support
+from custom_behaviors.human.render import check_video_support
 from custom_behaviors.human.server import PageServer
 from custom_behaviors.human.state import OpenRound, PageState
+from custom_behaviors.human.workers import Renderer
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.teacher import ScoringRound, Teacher
 from custom_behaviors.training.run_directory import RunDirectory
@@ -56,6 +57,7 @@ class HumanTeacher(Teacher):
         self._labels: tuple[str, ...] = ()
         self._evaluation: list[np.ndarray] = []  # the evaluation being judged, its first states
         self._evaluations = 0
+        self._eval_offset = 0  # evaluations a killed process drew videos of (RUN/videos/eval_N_K)
         self._judging = False  # between an evaluation's `score` calls and its `satisfied` calls
 
     def score(self, episode: EpisodeRecord) -> None:
@@ -77,7 +79,7 @@ class HumanTeacher(Teacher):
         if self._page is None:
             return  # before the first round there is no page yet
         for k, states in enumerate(self._evaluation):
-            name = f"eval_{self._evaluations}_{k}"
+            name = f"eval_{self._eval_offset + self._evaluations}_{k}"
             self._page.renderer.submit(name, states)
             if name not in self._page.eval_videos:
                 self._page.eval_videos = [*self._page.eval_videos, name][-EVAL_VIDEOS:]
@@ -87,6 +89,8 @@ class HumanTeacher(Teacher):
         run_dir = buffer_path.parent
         config = RunDirectory(run_dir).config()
         renderer = Renderer(run_dir / "videos", config.robot, config.task)
+        drawn = [int(p.stem.split("_")[1]) for p in renderer.folder.glob("eval_*_*.mp4")]
+        self._eval_offset = max(drawn, default=0)
         page = PageState(run_dir, self.name, renderer, PAGE.host)
         from custom_behaviors.env import RobotTaskEnv
 

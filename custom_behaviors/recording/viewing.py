@@ -16,6 +16,7 @@ import sys
 import threading
 from pathlib import Path
 from typing import Literal
+from urllib.parse import quote
 
 import rerun as rr
 
@@ -164,7 +165,8 @@ def view_run(
     send_traces(live, VIEW_NAME, *arguments)
     live.flush()
     rr.serve_web_viewer(web_port=web_port, open_browser=open_browser, connect_to=server_uri)
-    print(f"serving {view_path} to the web viewer (gRPC {server_uri}); Ctrl-C to stop", flush=True)
+    viewer = f"http://127.0.0.1:{web_port or 9090}/?url={quote(server_uri, safe='')}"
+    print(f"serving {view_path}: open {viewer} (gRPC {server_uri}); Ctrl-C to stop", flush=True)
     stop = stop or threading.Event()
     try:
         # Short waits, so Ctrl-C lands between them. The servers live as long as `live` does.

@@ -170,8 +170,9 @@ function drawEvalVideos() {
     return video;
   }));
   $("rerun-command").textContent = state.rerun.command;
-  $("rerun-link").href = state.rerun.url;
-  $("rerun-link").textContent = state.rerun.url;
+  const viewer = state.rerun.url.replaceAll("127.0.0.1", location.hostname); // as you reach us
+  $("rerun-link").href = viewer;
+  $("rerun-link").textContent = viewer;
 }
 
 async function refresh() {
