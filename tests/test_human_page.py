@@ -4,6 +4,9 @@ refused with a message. The browser tests (test_human_browser.py) go through the
 from __future__ import annotations
 
 import json
+import socket
+import urllib.error
+import urllib.request
 from pathlib import Path
 
 import numpy as np
@@ -102,8 +105,13 @@ def test_a_double_submit_stores_once_and_a_changed_one_only_by_revising(page) ->
         (11, None, True),
         (10, 3.0, None),
     ]
+    again = client.post("/api/score", json=skip)  # a double click on the round's last answer
+    assert again.status_code == 200 and again.json()["stored"] is False
     late = client.post("/api/score", json={"round": 2, "trajectory_id": ids[0], "score": 1})
-    assert late.status_code == 409 and "over" in late.json()["error"]
+    assert late.status_code == 409 and "use Revise" in late.json()["error"]
+    state.open_round(OpenRound(3, ids[2:], {ids[2]: 12}, {}, lambda: None))
+    stale = client.post("/api/score", json={"round": 2, "trajectory_id": ids[0], "score": 3})
+    assert stale.status_code == 409 and "round 2 is over (round 3 is open)" in stale.json()["error"]
 
 
 def test_the_page_moves_the_schedule_to_its_slower_stage(page) -> None:
@@ -153,3 +161,19 @@ def test_a_port_the_page_cannot_have_is_a_message(page) -> None:
 def test_the_human_teacher_is_listed_like_the_others(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["teachers"]) == 0
     assert "human" in capsys.readouterr().out
+
+
+def test_an_exposed_page_serves_only_with_the_token_it_prints(page) -> None:
+    _, state, _ = page
+    server = PageServer(state, PageOptions(host="0.0.0.0", port=0))
+    assert server.token and server.url.endswith(f"/?token={server.token}")
+    assert socket.gethostname() in server.url
+    server.start()
+    try:
+        local = f"http://127.0.0.1:{server.port}/api/state"
+        with pytest.raises(urllib.error.HTTPError, match="401"):
+            urllib.request.urlopen(local, timeout=10)
+        with urllib.request.urlopen(f"{local}?token={server.token}", timeout=10) as reply:
+            assert json.loads(reply.read())["round"]["number"] == 2
+    finally:
+        server.stop()

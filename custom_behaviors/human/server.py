@@ -118,7 +118,8 @@ class PageServer:
             ) from None
         self._socket.listen(64)
         self.port = self._socket.getsockname()[1]
-        shown = "127.0.0.1" if options.host in ("0.0.0.0", "::") else options.host
+        # Listening on every address: name this machine, as others will reach it.
+        shown = socket.gethostname() if options.host in ("0.0.0.0", "::") else options.host
         shown = f"[{shown}]" if ":" in shown else shown
         query = f"/?token={self.token}" if self.token else "/"
         self.url = f"http://{shown}:{self.port}{query}"

@@ -115,7 +115,7 @@ class PageState:
         trajectory_id, number = parse_id(body, "trajectory_id"), parse_id(body, "round")
         with self._lock:
             scoring = self._round
-        if scoring is None or scoring.number != number or scoring.done.is_set():
+        if scoring is None or scoring.number != number:
             now = "no round is open" if scoring is None else f"round {scoring.number} is open"
             raise PageError(
                 409, f"round {number} is over ({now}); reload, or revise it from the list"
@@ -131,7 +131,7 @@ class PageState:
             raise PageError(
                 409, f"episode {trajectory_id} is already answered ({current}); use Revise"
             )
-        self.db.record_score(trajectory_id, answer, self.teacher)
+        self.db.record_score(trajectory_id, answer, self.teacher)  # (so the round was open)
         self.last_answered = trajectory_id
         if all(self._current(t)[0] for t in scoring.trajectory_ids):
             scoring.done.set()  # training goes on

@@ -168,10 +168,13 @@ class HumanTeacher(Teacher):
             pass
         wait["round_s"] = round(time.perf_counter() - opened, 2)
         RunDirectory(page.run_dir).log("page_round", **wait)  # None: not drawn by then
-        _say(
-            f"scoring round {scoring.number} scored in {wait['round_s']:.1f} s (videos ready "
-            f"after {wait['first_video_s']} s first, {wait['all_videos_s']} s all)"
+        ready = ", ".join(
+            f"{what} video after {wait[key]} s"
+            for what, key in (("first", "first_video_s"), ("last", "all_videos_s"))
+            if wait[key] is not None
         )
+        ready = ready or "no video drawn yet"
+        _say(f"scoring round {scoring.number} scored in {wait['round_s']:.1f} s ({ready})")
 
     def close(self) -> None:
         """Stop the page's server and its render workers (at exit; idempotent)."""
