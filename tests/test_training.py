@@ -283,7 +283,8 @@ def test_eval_prints_the_cross_teacher_matrix(
     [
         (
             ["--teacher", "no_such_teacher"],
-            "unknown teacher 'no_such_teacher'; installed teachers: side_press, tip_vertical",
+            "unknown teacher 'no_such_teacher'; "
+            "installed teachers: human, side_press, tip_vertical",
         ),
         (["--max-scores", "-5"], "--max-scores -5: expected 0 or more"),
         (["--total-steps", "0"], "--total-steps 0: expected a positive number"),
@@ -373,10 +374,10 @@ def test_a_noisy_teacher_is_judged_without_noise_and_resumes_its_noise_and_rewar
     trainer.teacher.apply(trainer.teacher.chain[0], 5.0)  # noise drawn before the checkpoint
     trainer.learned.offset, trainer.learned.scale = 0.25, 0.5
     trainer.checkpoint(0)
-    expected = [trainer.teacher.perturb(5.0) for _ in range(8)]
+    expected = [trainer.teacher.apply(trainer.teacher.chain[0], 5.0) for _ in range(8)]
     trainer.close()
     resumed = Trainer.resume(RunDirectory.open(tmp_path / "run"), show_progress=False)
-    assert [resumed.teacher.perturb(5.0) for _ in range(8)] == expected
+    assert [resumed.teacher.apply(resumed.teacher.chain[0], 5.0) for _ in range(8)] == expected
     assert (resumed.learned.scaling, resumed.learned.offset, resumed.learned.scale) == (
         "standardize",
         0.25,
