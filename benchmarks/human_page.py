@@ -1,12 +1,12 @@
 """A scripted person teaches through the scoring page, end to end.
 
-`custom-behaviors train --teacher human` runs as a subprocess; this script is the person. It
-sees only what the page shows (GET /api/state: the round, which episode to score, whether its
-video is there) and judges the episode the page names as the side_press teacher would: it
-replays the trajectory's stored actions from its stored button place (the episode itself, to
-float precision: checked against the stored observations) and asks side_press for the score,
-rounded to half points as a person would give it. It waits for each episode's video before
-answering, as a person watching it must. At the end the trained policy is judged by side_press.
+`custom-behaviors train --teacher benchmarks/human_page.py:JudgedHuman` runs as a subprocess:
+the page's own teacher, which also writes side_press's judgement of each round's episodes to
+RUN/judgement.json (trajectory id -> score), as the oracle a person has in their head. This
+script is the person: it sees only what the page shows (GET /api/state: the round, which
+episode to score, whether its video is there), waits for that episode's video as a person
+watching it must, reads side_press's judgement of the episode the page names, and sends it
+rounded to half points. At the end side_press judges the trained policy.
 
     python benchmarks/human_page.py --total-steps 10000
 
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -27,39 +28,27 @@ from pathlib import Path
 
 import numpy as np
 
-from custom_behaviors.env import RobotTaskEnv
-from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
-from custom_behaviors.teacher import load_teacher
+from custom_behaviors.human.teacher import HumanTeacher
+from custom_behaviors.teacher import ScoringRound, load_teacher
 from custom_behaviors.training.cross_evaluation import evaluate_runs
 from custom_behaviors.training.run_directory import RunDirectory
 
-
-class StoredButton:
-    """Stands in for the reset generator: the button goes where the stored episode had it."""
-
-    def __init__(self, xy: np.ndarray) -> None:
-        self.xy = xy
-
-    def uniform(self, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-        return self.xy
+JUDGEMENT = "judgement.json"
 
 
-def replay(
-    env: RobotTaskEnv, states: np.ndarray, actions: np.ndarray
-) -> tuple[EpisodeRecord, float]:
-    """The stored episode, stepped again from its button place; and the largest difference
-    between the replayed and the stored observations (0 up to float32 rounding)."""
-    at = {label: i for i, label in enumerate(env.observation_labels)}
-    env.reset(seed=0)
-    env.task.reset(StoredButton(states[0, [at["button_x"], at["button_y"]]].astype(np.float64)))
-    observations, infos = [], []
-    for action in actions:
-        observation, _, _, _, info = env.step(action)
-        observations.append(observation)
-        infos.append(info)
-    record = EpisodeRecord.from_steps(observations, list(actions), infos)
-    return record, float(np.max(np.abs(record.observations - states)))
+class JudgedHuman(HumanTeacher):
+    """`human`, plus side_press's judgement of each round's episodes beside the run."""
+
+    def score_round(self, scoring: ScoringRound) -> None:
+        path = scoring.buffer_path.parent / JUDGEMENT
+        judged = json.loads(path.read_text()) if path.is_file() else {}
+        judge = load_teacher("side_press")
+        for episode in scoring.episodes:
+            if episode.record is not None:  # None only for a round asked again after a kill
+                judged[str(episode.trajectory_id)] = judge.score(episode.record)
+        path.with_suffix(".partial").write_text(json.dumps(judged))
+        os.replace(path.with_suffix(".partial"), path)
+        super().score_round(scoring)
 
 
 def call(url: str, body: dict | None = None) -> dict:
@@ -80,7 +69,8 @@ def main() -> int:
     if args.run_dir.exists():
         parser.error(f"{args.run_dir} exists; give a new --run-dir")
     command = [
-        sys.executable, "-m", "custom_behaviors.cli", "train", "--teacher", "human",
+        sys.executable, "-m", "custom_behaviors.cli", "train",
+        "--teacher", f"{Path(__file__).resolve()}:JudgedHuman",
         "--run-dir", str(args.run_dir), "--seed", str(args.seed),
         "--total-steps", str(args.total_steps), "--threads", str(args.threads),
         "--port", "0", "--no-browser", "--quiet",
@@ -92,33 +82,25 @@ def main() -> int:
             return process.returncode
         time.sleep(0.2)
     base = json.loads((args.run_dir / "page.json").read_text())["url"].rstrip("/")
-    judge, env = load_teacher("side_press"), RobotTaskEnv()
-    waits: dict[int, dict[str, float]] = {}
-    worst_replay = 0.0
-    with ScoringBuffer(args.run_dir / "scores.sqlite") as buffer:
-        while process.poll() is None:
-            try:
-                state = call(base + "/api/state")
-            except urllib.error.URLError:  # the page closes as training ends
-                time.sleep(0.2)
-                continue
-            scoring = state["round"]
-            todo = [e for e in scoring["episodes"] if e["answer"] is None] if scoring else []
-            if not scoring or not scoring["waiting"] or not todo:
-                time.sleep(0.2)
-                continue
-            seen = waits.setdefault(scoring["number"], {"opened": time.perf_counter()})
-            episode = todo[0]
-            if episode["video"] is None:  # the person waits for the video to watch
-                time.sleep(0.1)
-                continue
-            seen.setdefault("first_video_s", time.perf_counter() - seen["opened"])
-            stored = buffer.trajectory(episode["trajectory_id"])
-            record, difference = replay(env, stored.states, stored.actions)
-            worst_replay = max(worst_replay, difference)
-            score = round(2 * judge.score(record)) / 2
-            answer = {"round": scoring["number"], "trajectory_id": episode["trajectory_id"]}
-            call(base + "/api/score", {**answer, "score": score})
+    while process.poll() is None:
+        try:
+            state = call(base + "/api/state")
+        except urllib.error.URLError:  # the page closes as training ends
+            time.sleep(0.2)
+            continue
+        scoring = state["round"]
+        todo = [e for e in scoring["episodes"] if e["answer"] is None] if scoring else []
+        if not scoring or not scoring["waiting"] or not todo:
+            time.sleep(0.2)
+            continue
+        episode = todo[0]
+        if episode["video"] is None:  # the person waits for the video to watch
+            time.sleep(0.1)
+            continue
+        judged = json.loads((args.run_dir / JUDGEMENT).read_text())
+        score = round(2 * judged[str(episode["trajectory_id"])]) / 2
+        answer = {"round": scoring["number"], "trajectory_id": episode["trajectory_id"]}
+        call(base + "/api/score", {**answer, "score": score})
     wall = time.perf_counter() - started
     if process.returncode != 0:
         print(f"training exited with {process.returncode}")
@@ -127,7 +109,6 @@ def main() -> int:
     summary = run.metrics("summary")[-1]
     print(f"feedback used: {summary['scores_used']} scores, wall time {wall:.0f} s")
     print(f"stopped: {summary['stopped']} at {summary['env_steps']} env steps")
-    print(f"replay of stored episodes: largest observation difference {worst_replay:.2g}")
     rows = run.metrics("page_round")
     first = [r["first_video_s"] for r in rows if r["first_video_s"] is not None]
     every = [r["all_videos_s"] for r in rows if r["all_videos_s"] is not None]
