@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 import torch
-from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 from tqdm import tqdm
 
@@ -21,10 +20,11 @@ from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
-from custom_behaviors.teacher import Teacher, TeacherFailed, load_teacher
+from custom_behaviors.teacher import Teacher, load_teacher
 from custom_behaviors.teacher_models import ImperfectTeacher, make_imperfect, without_noise
 from custom_behaviors.training import run_directory as layout
 from custom_behaviors.training.agents import load_agent, make_agent, relabel_replay_buffer
+from custom_behaviors.training.callback import TrainingCallback
 from custom_behaviors.training.checkpoint import (
     AGENT_FILE,
     REPLAY_BUFFER_FILE,
@@ -50,62 +50,6 @@ from custom_behaviors.training.run_lock import RunLock
 
 def make_teacher(config: TrainConfig) -> Teacher:
     return make_imperfect(load_teacher(config.teacher), config.teacher_noise, seed=config.seed)
-
-
-class TrainingCallback(BaseCallback):
-    """Feeds finished episodes to the feedback loop; relabels, evaluates and checkpoints."""
-
-    def __init__(self, trainer: Trainer) -> None:
-        super().__init__()
-        self.trainer = trainer
-        self._scoring: dict | None = None
-
-    def _on_step(self) -> bool:
-        """Returns False to end training: SB3's way for a callback to stop `learn`."""
-        trainer = self.trainer
-        steps = self.num_timesteps
-        for record in trainer.wrapper.pop_finished():
-            try:
-                episode, scoring = trainer.loop.on_episode(record)
-            except TeacherFailed:
-                # Every score given so far is in SQLite; keep the agent's steps too, so that
-                # `--resume` with the teacher fixed loses nothing.
-                trainer.checkpoint(steps)
-                raise
-            trainer.run.log("episode", env_steps=steps, **episode)
-            if scoring is not None:
-                self._scoring = {"env_steps": steps, **scoring}
-        if steps % trainer.config.eval_every == 0:
-            trainer.evaluate(steps)
-        if steps % trainer.config.checkpoint_every == 0:
-            trainer.checkpoint(steps)
-        trainer.progress_update(steps)
-        return not trainer.satisfied
-
-    def _on_rollout_end(self) -> None:
-        # SB3 stores a step's transition after `_on_step`: relabel here, once it is in the buffer
-        # and before the next gradient step, so no transition keeps a reward from the old model.
-        self.flush_scoring()
-
-    def flush_scoring(self) -> None:
-        """Relabel and log a scoring round.
-
-        Also called after `learn` stops (there is no rollout end then).
-        """
-        if self._scoring is None:
-            return
-        trainer = self.trainer
-        started = time.perf_counter()
-        relabelled = (
-            relabel_replay_buffer(self.model.replay_buffer, trainer.learned)
-            if trainer.learned.trained
-            else 0
-        )
-        relabel_seconds = round(time.perf_counter() - started, 3)
-        trainer.run.log(
-            "scoring", relabelled=relabelled, relabel_seconds=relabel_seconds, **self._scoring
-        )
-        self._scoring = None
 
 
 class Trainer:
