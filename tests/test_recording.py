@@ -365,6 +365,38 @@ def test_traces_for_episodes_label_each_episode_with_its_reward_and_the_teachers
         np.testing.assert_array_equal(trace.intent, teacher.intent(episode))
 
 
+def test_a_teacher_without_intent_records_the_learned_reward_alone(
+    tmp_path: Path, tip_trace: EpisodeTrace, env: Any
+) -> None:
+    """A person gives scores, not per-step intent: the run's recordings still show the arm and
+    r_theta, unfitted, and `view` reads them back."""
+    person = load_teacher("human")
+    (trace,) = traces_for_episodes(
+        [tip_trace.episode], person, made_up_reward, label_prefix="eval 900 steps"
+    )
+    assert trace.intent is None and trace.teacher == person.name
+    path = record_episodes(
+        tmp_path / "recordings" / "eval_900.rrd",
+        [trace],
+        env.robot.urdf_path(),
+        env.robot.joint_names,
+        task_shapes=env.task.scene_shapes(),
+    )
+    temporal, static = read_rrd(path)
+    root = "/eval_900/episode_0"
+    steps, learned = series(temporal, f"{root}/plots/reward/learned")
+    np.testing.assert_array_equal(steps, np.arange(1, len(trace.episode) + 1))
+    np.testing.assert_allclose(learned, made_up_reward(tip_trace.episode))
+    assert f"{root}/plots/reward/intent" not in temporal
+    assert f"{root}/scene/tcp_path" in static or any(
+        entity.startswith(f"{root}/scene") for entity in temporal
+    )
+    assert "no per-step intent" in static[f"{root}/about"]["TextDocument:text"][0][0]
+    (loaded,) = load_sidecar(path.with_suffix(".npz")).traces
+    assert loaded.intent is None
+    np.testing.assert_array_equal(loaded.learned_reward, trace.learned_reward)
+
+
 def test_tasks_and_the_package_load_without_rerun() -> None:
     """Every task imports the scene model from this package: that must not pull in rerun."""
     code = (

@@ -5,6 +5,8 @@ Entities under `<root>`, on the timeline "step":
 - `plots/reward/learned_fit`: the learned reward r_theta put on the intent's scale by a
   least-squares affine fit over the episode (a * r + b ~ intent): r_theta's scale and offset are
   arbitrary (Bradley-Terry sees only differences of sums), so only its shape can be compared;
+- `plots/reward/learned`: instead of the two above, for a teacher with no per-step intent (a
+  person): r_theta as it is, since there is nothing to fit it to;
 - `plots/press_depth`: how far the cap is pushed down, millimetres;
 - `plots/contact`: contact kind, 0 none, 1 fingertip, 2 side, 3 both;
 - `about`: a Markdown note: label, teacher, the fit's a and b, and its correlation.
@@ -22,6 +24,7 @@ from custom_behaviors.episode import EpisodeRecord
 CONTACT_NONE, CONTACT_FINGERTIP, CONTACT_SIDE, CONTACT_BOTH = 0, 1, 2, 3
 CONTACT_LEGEND = "0 none, 1 fingertip, 2 side, 3 both"
 FIT_SERIES_NAME = "learned reward (affine fit to intent)"
+RAW_SERIES_NAME = "learned reward r_theta"
 
 
 @dataclass(frozen=True)
@@ -69,23 +72,47 @@ def log_series(
     teacher: str,
     episode: EpisodeRecord,
     learned_reward: np.ndarray,
-    intent: np.ndarray,
+    intent: np.ndarray | None,
     steps: np.ndarray,
 ) -> None:
-    """Log the plots and the note of one episode under `root`, each series in one call."""
+    """Log the plots and the note of one episode under `root`, each series in one call.
+
+    `intent` None (a teacher with no per-step intent) plots r_theta alone, unfitted.
+    """
     timeline = [rr.TimeColumn("step", sequence=steps)]
-    fit = affine_fit(learned_reward, intent)
     depth_mm = 1000.0 * np.asarray(episode.press_depth, dtype=np.float64)
     contact = contact_codes(episode).astype(np.float64)
     # entity: (values, series name, colour, width in points). The intent is drawn wide, so a
     # close fit on top of it still shows both.
-    intent = np.asarray(intent, dtype=np.float64)
-    series = {
-        "reward/intent": (intent, f"intent ({teacher})", (230, 120, 20), 4.0),
-        "reward/learned_fit": (fit.apply(learned_reward), FIT_SERIES_NAME, (31, 119, 180), 1.5),
-        "press_depth": (depth_mm, "press depth (mm)", (120, 120, 120), 1.5),
-        "contact": (contact, f"contact: {CONTACT_LEGEND}", (44, 160, 44), 1.5),
-    }
+    series: dict[str, tuple[np.ndarray, str, tuple[int, int, int], float]] = {}
+    if intent is None:
+        series["reward/learned"] = (
+            np.asarray(learned_reward, dtype=np.float64),
+            RAW_SERIES_NAME,
+            (31, 119, 180),
+            1.5,
+        )
+        reward_note = (
+            f"- *{RAW_SERIES_NAME}* as learned: **{teacher}** gives no per-step intent to set "
+            "beside it, only scores of whole episodes\n"
+        )
+    else:
+        fit = affine_fit(learned_reward, intent)
+        intent = np.asarray(intent, dtype=np.float64)
+        series["reward/intent"] = (intent, f"intent ({teacher})", (230, 120, 20), 4.0)
+        series["reward/learned_fit"] = (
+            fit.apply(learned_reward),
+            FIT_SERIES_NAME,
+            (31, 119, 180),
+            1.5,
+        )
+        reward_note = (
+            f"- *{FIT_SERIES_NAME}* = a * r_theta + b with a = {fit.scale:.4g}, "
+            f"b = {fit.offset:.4g} (least squares over this episode); correlation of r_theta "
+            f"and intent: {fit.correlation:.3f}\n"
+        )
+    series["press_depth"] = (depth_mm, "press depth (mm)", (120, 120, 120), 1.5)
+    series["contact"] = (contact, f"contact: {CONTACT_LEGEND}", (44, 160, 44), 1.5)
     for name, (values, title, color, width) in series.items():
         path = f"{root}/plots/{name}"
         # The contact kind is a category: hold it between steps instead of drawing ramps.
@@ -98,9 +125,7 @@ def log_series(
     note = (
         f"### {label}\n\n"
         f"- teacher: **{teacher}**; {len(episode)} steps; pressed: {episode.success}\n"
-        f"- *{FIT_SERIES_NAME}* = a * r_theta + b with a = {fit.scale:.4g}, b = {fit.offset:.4g} "
-        f"(least squares over this episode); correlation of r_theta and intent: "
-        f"{fit.correlation:.3f}\n"
+        f"{reward_note}"
         f"- TCP path colour: learned reward r_theta, viridis from this episode's lowest (dark) "
         f"to highest (bright)\n"
         f"- contact: {CONTACT_LEGEND} (side: any other part of the hand or fingers)\n"

@@ -85,7 +85,8 @@ def save_sidecar(
         arrays[f"{key}.label"] = np.array(trace.label)
         arrays[f"{key}.teacher"] = np.array(trace.teacher)
         arrays[f"{key}.learned_reward"] = np.asarray(trace.learned_reward, dtype=np.float64)
-        arrays[f"{key}.intent"] = np.asarray(trace.intent, dtype=np.float64)
+        if trace.intent is not None:  # absent for a teacher with no per-step intent
+            arrays[f"{key}.intent"] = np.asarray(trace.intent, dtype=np.float64)
         for name in _ARRAY_FIELDS:
             arrays[f"{key}.episode.{name}"] = np.asarray(getattr(trace.episode, name))
         arrays[f"{key}.episode.touching_links"] = np.array(json.dumps(trace.episode.touching_links))
@@ -136,7 +137,7 @@ def load_sidecar(path: Path) -> SidecarContents:
                 teacher=str(stored[f"{key}.teacher"]),
                 episode=episode,
                 learned_reward=stored[f"{key}.learned_reward"],
-                intent=stored[f"{key}.intent"],
+                intent=stored.get(f"{key}.intent"),
             )
         )
     return SidecarContents(

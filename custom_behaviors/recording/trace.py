@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.teacher import ScriptedTeacher
+from custom_behaviors.teacher import ScriptedTeacher, Teacher
 
 
 @dataclass(frozen=True)
@@ -23,15 +23,17 @@ class EpisodeTrace:
     """One finished episode with the learned reward and the teacher's intent at each step."""
 
     label: str  # e.g. "eval 20000 steps / episode 3"
-    teacher: str  # teacher name whose intent is shown
+    teacher: str  # the teacher whose scores trained the reward (and whose intent is shown)
     episode: EpisodeRecord
     learned_reward: np.ndarray  # (T,) r_theta per step
-    intent: np.ndarray  # (T,) teacher's per-step intent in [0, 1]
+    # (T,) the teacher's per-step intent in [0, 1]; None for a teacher that has none to show
+    # (a person at the scoring page): the recording then shows the learned reward alone.
+    intent: np.ndarray | None
 
 
 def traces_for_episodes(
     episodes: Sequence[EpisodeRecord],
-    teacher: ScriptedTeacher,
+    teacher: ScriptedTeacher | Teacher,
     learned_reward: Callable[[EpisodeRecord], np.ndarray],
     label_prefix: str,
 ) -> list[EpisodeTrace]:
@@ -39,7 +41,8 @@ def traces_for_episodes(
 
     Args:
         episodes: the finished episodes, in the order their roots will be numbered.
-        teacher: the scripted teacher whose per-step intent is shown beside the reward.
+        teacher: the teacher the reward learned from; a scripted one's per-step intent is shown
+            beside the reward, any other's episodes show the learned reward alone.
         learned_reward: the episode's (T,) r_theta, one value per step (raw, not standardized:
             the plots fit it to the intent's scale anyway).
         label_prefix: what the episodes share, e.g. "eval 20000 steps".
@@ -50,7 +53,7 @@ def traces_for_episodes(
             teacher=teacher.name,
             episode=episode,
             learned_reward=learned_reward(episode),
-            intent=teacher.intent(episode),
+            intent=teacher.intent(episode) if isinstance(teacher, ScriptedTeacher) else None,
         )
         for index, episode in enumerate(episodes)
     ]
@@ -60,6 +63,8 @@ def check_trace(trace: EpisodeTrace) -> None:
     """Raise ValueError if the trace's arrays do not give one finite value per step."""
     steps = len(trace.episode)
     for name in ("learned_reward", "intent"):
+        if getattr(trace, name) is None and name == "intent":
+            continue
         values = np.asarray(getattr(trace, name))
         if values.shape != (steps,) or not np.all(np.isfinite(values)):
             raise ValueError(

@@ -192,15 +192,15 @@ class Trainer:
         return metrics
 
     def record(self, steps: int, episodes: list[EpisodeRecord]) -> None:
-        scripted = intent_source(self.teacher)
-        if scripted is None:
-            return  # a teacher with no per-step intent has nothing to set beside the learned reward
+        # A noisy teacher's intent is its wrapped teacher's; a person has none, and the
+        # recording then shows the learned reward and the arm alone.
+        shown = intent_source(self.teacher) or self.teacher
         from custom_behaviors.recording import record_episodes, traces_for_episodes  # loads rerun
 
         model = self.learned.model  # raw r_theta, not the agent's standardized reward
         traces = traces_for_episodes(
             episodes,
-            scripted,
+            shown,
             lambda episode: model.predict_rewards(episode.observations, episode.actions),
             label_prefix=f"eval {steps} steps",
         )
