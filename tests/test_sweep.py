@@ -198,6 +198,49 @@ def test_the_report_reads_partial_sweeps(
     assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_an_archive_keeps_what_the_report_needs_and_counts_as_finished_trials(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    for module in (cross_check, report):
+        monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
+    out, dest = tmp_path / "out", tmp_path / "archive"
+    spec = parse_spec({"grid": {"label_mode": ["adaptive"]}, "seeds": {"values": [0, 1]}})
+    write_sweep(out, spec, tmp_path / "spec.toml")
+    fake_trial(out / "trials/label_mode=adaptive-seed0", [(1000, 5, 0.5), (2000, 10, 0.9)], True)
+    fake_trial(out / "trials/label_mode=adaptive-seed1", [(1000, 5, 0.0)], False)
+    (out / "trials/label_mode=adaptive-seed0/checkpoint").mkdir()  # large: stays behind
+    assert main(["sweep-report", str(out), "--cross-episodes", "3"]) == 0
+    original = capsys.readouterr().out.split("\n\nreport:")[0]
+
+    assert main(["sweep-archive", str(out), str(dest)]) == 0
+    assert "1 finished trials (label_mode=adaptive-seed0)" in capsys.readouterr().out
+    kept = sorted(str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file())
+    assert kept == [
+        "curves.png",
+        "report.txt",
+        "sweep.json",
+        "trials/label_mode=adaptive-seed0/config.json",
+        "trials/label_mode=adaptive-seed0/cross_eval.json",
+        "trials/label_mode=adaptive-seed0/metrics.jsonl",
+    ]
+    # The archive reports the same figures without the final model, and a sweep resumed from a
+    # copy of it would run only the unfinished seed.
+    assert main(["sweep-report", str(dest), "--cross-episodes", "3"]) == 0
+    assert capsys.readouterr().out.split("\n\nreport:")[0] == original
+    pending = [t.name for t in spec.trials() if not runner.is_finished(dest / "trials" / t.name)]
+    assert pending == ["label_mode=adaptive-seed1"]
+
+    # Refreshed in place when it is this sweep's archive; refused, untouched, when it is not.
+    assert main(["sweep-archive", str(out), str(dest)]) == 0
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "note.txt").write_text("mine")
+    assert main(["sweep-archive", str(out), str(other)]) == 2
+    assert "is not an archive of the sweep" in capsys.readouterr().err
+    assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".partial")] == []
+    assert [p.name for p in other.iterdir()] == ["note.txt"]
+
+
 @pytest.mark.slow
 def test_a_tiny_sweep_writes_complete_run_directories_and_a_report(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]

@@ -1,4 +1,4 @@
-"""`custom-behaviors sweep` and `sweep-report`: the CLI side of sweeps.
+"""`custom-behaviors sweep`, `sweep-report` and `sweep-archive`: the CLI side of sweeps.
 
 Only argparse here at import: Ray and matplotlib are imported inside the handlers, so
 `custom-behaviors --help` and every other command work without the sweep extra.
@@ -49,6 +49,16 @@ def add_sweep_commands(subparsers: Any) -> None:
     _add_cross_episodes(report)
     report.set_defaults(handler=_sweep_report)
 
+    archive = subparsers.add_parser(
+        "sweep-archive",
+        help="copy a sweep's report and finished trials' metrics (no checkpoints) to DEST",
+        description="DEST is a sweep folder of a few hundred KB: sweep-report reads it, and "
+        "a sweep started with it as --out runs only the trials it lacks.",
+    )
+    archive.add_argument("dir", type=Path, metavar="DIR", help="a sweep's --out folder")
+    archive.add_argument("dest", type=Path, metavar="DEST", help="a new folder, or its archive")
+    archive.set_defaults(handler=_sweep_archive)
+
 
 def _add_cross_episodes(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
@@ -96,6 +106,14 @@ def _sweep_report(args: argparse.Namespace) -> int:
     except ImportError:
         raise UserError('sweep-report needs matplotlib: pip install -e ".[sweep]"') from None
     _print_report(args.dir, args.cross_episodes)
+    return 0
+
+
+def _sweep_archive(args: argparse.Namespace) -> int:
+    from custom_behaviors.sweep.archive import archive_sweep
+
+    archived = archive_sweep(args.dir, args.dest)
+    print(f"{args.dest}: {len(archived)} finished trials ({', '.join(archived) or 'none'})")
     return 0
 
 

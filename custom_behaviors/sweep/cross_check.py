@@ -66,13 +66,15 @@ def cross_style_success(path: Path, episodes: int) -> dict[str, float]:
     run = RunDirectory(path)
     summaries = run.metrics("summary")
     own = own_style_success(run)
-    if not summaries or own is None or not (path / layout.FINAL_MODEL).is_file():
+    if not summaries or own is None:
         return {}
     judges = installed_teachers()
     figures = {
         name: value for name, value in (cached(path, episodes) or {}).items() if name in judges
     }
     missing = [name for name in judges if name != own[0] and name not in figures]
+    if missing and not (path / layout.FINAL_MODEL).is_file():
+        return {}  # nothing to judge the rest with (an archived trial keeps only the cache)
     if missing:
         config = run.config()
         # The run's own robot and task, where the config names them.

@@ -1,0 +1,73 @@
+"""`custom-behaviors sweep-archive OUT DEST`: the light part of a sweep, small enough to commit.
+
+A sweep's folder is large (each trial's checkpoint holds SAC's replay buffer, ~240 MB), so it
+cannot travel with the code. What the report needs is small: the spec, and for each finished
+trial its config, its metrics and its cached cross-teacher figures. The archive is itself a
+sweep folder:
+
+- `custom-behaviors sweep-report DEST` prints the same tables and curves from it;
+- copied to a new OUT, `custom-behaviors sweep SPEC --out OUT` counts its trials as finished and
+  runs only the rest, so a measurement larger than one sitting carries over between checkouts.
+
+Unfinished trials are left out: without their checkpoints they could not resume anyway.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from custom_behaviors.errors import UserError
+from custom_behaviors.sweep.cross_check import CACHE
+from custom_behaviors.sweep.out_folder import SWEEP_FILE, read_sweep, read_trials
+from custom_behaviors.sweep.report import CURVES_FILE, REPORT_FILE
+from custom_behaviors.sweep.trial import is_finished, trial_path
+from custom_behaviors.training import run_directory as layout
+
+# Per finished trial: what `sweep-report` reads. The cross-teacher cache stands in for the final
+# model, which it was computed from.
+TRIAL_FILES = (layout.CONFIG, layout.METRICS, CACHE)
+SWEEP_FILES = (SWEEP_FILE, REPORT_FILE, CURVES_FILE)
+
+
+def archive_sweep(out: Path, dest: Path) -> list[str]:
+    """Copy the light part of sweep `out` to `dest`; returns the names of the trials archived.
+
+    `dest` must not exist, or be an archive of the same spec (it is then brought up to date).
+    Written to a partial folder first, so a failure leaves `dest` as it was.
+    """
+    out, dest = Path(out), Path(dest)
+    spec = read_sweep(out)["spec"]  # a clear error for a folder that is not a sweep
+    if dest.exists():
+        if not (dest / SWEEP_FILE).is_file() or read_sweep(dest)["spec"] != spec:
+            raise UserError(
+                f"{dest} exists and is not an archive of the sweep in {out}: give a new folder"
+            )
+    partial = dest.with_name(dest.name + ".partial")
+    shutil.rmtree(partial, ignore_errors=True)
+    archived = []
+    try:
+        for name in SWEEP_FILES:
+            if (out / name).is_file():
+                _copy(out / name, partial / name)
+        for trial in read_trials(out):
+            source = trial_path(out, trial.name)
+            if not is_finished(source):
+                continue
+            target = trial_path(partial, trial.name)
+            for name in TRIAL_FILES:
+                if (source / name).is_file():
+                    _copy(source / name, target / name)
+            archived.append(trial.name)
+        if dest.exists():
+            shutil.rmtree(dest)
+        partial.rename(dest)
+    except BaseException:
+        shutil.rmtree(partial, ignore_errors=True)
+        raise
+    return archived
+
+
+def _copy(source: Path, target: Path) -> None:
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(source, target)
