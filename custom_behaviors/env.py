@@ -25,6 +25,7 @@ from custom_behaviors.sim import Simulation
 # control rate, so a 100-step episode is 4.2 s of robot time.
 TIMESTEP = 1.0 / 240.0
 SUBSTEPS = 10
+EPISODE_LENGTH = 100  # control steps per episode, unless a caller asks for others
 
 
 class RobotTaskEnv(gym.Env):
@@ -47,7 +48,7 @@ class RobotTaskEnv(gym.Env):
         self,
         robot: str = "panda",
         task: str = "push_button",
-        episode_length: int = 100,
+        episode_length: int = EPISODE_LENGTH,
         render_mode: str | None = None,
         timestep: float = TIMESTEP,
         substeps: int = SUBSTEPS,

@@ -29,6 +29,7 @@ from custom_behaviors.errors import UserError
 
 SCORE_MIN = 0.0  # the score scale of the method (0-10, as in the paper)
 SCORE_MAX = 10.0
+SCORE_EQUALITY_BAND = 0.2  # scores closer than this are a tie (the labels' band, paper)
 INTENT_TOLERANCE = 1e-6  # float round-off allowed outside [0, 1] before an intent is refused
 
 
@@ -99,6 +100,18 @@ class Teacher(abc.ABC):
         """The style's own success test (metric 'style success'). Default: the task succeeded."""
         return episode.success
 
+    def prefer(self, a: EpisodeRecord, b: EpisodeRecord) -> float | None:
+        """Which of two segments is more the teacher's way (`--feedback preferences`): 0 for a,
+        1 for b, 0.5 for equal, None to skip. Default, for a teacher that only scores: its two
+        scores of the segments, equal when they are within the labels' 0.2 band, a skip when
+        it skips either."""
+        score_a, score_b = self.score(a), self.score(b)
+        if score_a is None or score_b is None:
+            return None
+        if abs(score_a - score_b) < SCORE_EQUALITY_BAND:
+            return 0.5
+        return 1.0 if score_b > score_a else 0.0
+
     def score_round(self, scoring: ScoringRound) -> None:
         """Answer a scoring round; called once a round, after its episodes are stored.
 
@@ -136,7 +149,7 @@ def contract_problem(teacher: object) -> str | None:
     description = str(texts["description"])
     if "\n" in description.strip():
         return f"'description' must be one line, got {description!r}"
-    for attr in ("score", "satisfied", "score_round"):
+    for attr in ("score", "satisfied", "score_round", "prefer"):
         if not callable(getattr(teacher, attr, None)):
             return f"{attr!r} must be a method, got {getattr(teacher, attr, None)!r}"
     return None
@@ -266,6 +279,13 @@ class ScriptedTeacher(Teacher):
     @abc.abstractmethod
     def intent(self, episode: EpisodeRecord) -> np.ndarray:
         """Per-step intent in [0, 1], shape (T,): how far step t is along the teacher's way."""
+
+    def prefer(self, a: EpisodeRecord, b: EpisodeRecord) -> float | None:
+        """BPref's scripted teacher: the segment with the larger intent sum (0 for a, 1 for b;
+        0.5 for an exact tie)."""
+        sum_a = check_intent(self.name, self.intent(a), len(a)).sum()
+        sum_b = check_intent(self.name, self.intent(b), len(b)).sum()
+        return 0.5 if sum_a == sum_b else float(sum_b > sum_a)
 
     def score(self, episode: EpisodeRecord) -> float:
         """clip(10 * mean intent / full_marks_intent, 0, 10); never skips."""

@@ -10,7 +10,10 @@ start, and pass on some. `--teacher-noise` names the imperfections, applied left
   "mistake" teacher, for scores);
 - ``myopic:G``: score the episode with step t weighted by G^(T-t) (BPref's "myopic"); it
   rescores the intent, so it needs a scripted teacher and comes first;
-- ``skip:P``: with probability P, skip the episode.
+- ``skip:P``: with probability P, skip the episode;
+- ``equal:E`` (preferences only): answer "equal" when two segments' returns differ by less than
+  E times the mean segment return (BPref's ``teacher_eps_equal``). Under ``--feedback
+  preferences`` skip and mistake follow BPref too (`custom_behaviors.preferences`).
 
 e.g. ``gauss:0.4,integer,mistake:0.1``. All draws come from one seeded generator that a
 checkpoint keeps (`state_dict`), so a resumed run draws what an unbroken one would. `satisfied`
@@ -39,6 +42,7 @@ MODELS: dict[str, tuple[str, float, float] | None] = {
     "mistake": ("a probability in 0-1", 0.0, 1.0),
     "myopic": ("a discount in (0, 1]", 1e-12, 1.0),
     "skip": ("a probability in 0-1", 0.0, 1.0),
+    "equal": ("a fraction >= 0 of the mean segment return (BPref uses 0.1)", 0.0, math.inf),
 }
 
 
@@ -128,6 +132,11 @@ class ImperfectTeacher(Teacher):
         self.description = f"{teacher.description} ({self.spec})"
         self._rng = np.random.default_rng(seed)
 
+    @property
+    def rng(self) -> np.random.Generator:
+        """The one generator every imperfection draws from (preference answers too)."""
+        return self._rng
+
     def state_dict(self) -> dict[str, Any]:
         """The generator's state, for a checkpoint: a resumed run draws the same imperfections."""
         return {"rng": self._rng.bit_generator.state}
@@ -166,7 +175,8 @@ class ImperfectTeacher(Teacher):
             )
         if step.kind == "skip":
             return None if self._rng.random() < step.value else score
-        raise ValueError(f"{step} cannot be applied to a score")  # myopic is handled in score()
+        # myopic is handled in score(); equal is a preference's (custom_behaviors.preferences).
+        raise ValueError(f"{step} cannot be applied to a score")
 
     def _myopic_score(self, episode: EpisodeRecord, discount: float) -> float:
         """The scripted score with step t of T weighted by discount^(T-1-t): the end counts most."""

@@ -1,0 +1,85 @@
+"""Which settings go with which kind of feedback, checked when a run's config is built.
+
+Scores (the paper's method) and pairwise preferences of segments (the PEBBLE baseline) share
+one loop, one budget and most settings; the rest belong to one kind only. A setting of the
+other kind given a value other than its default is refused rather than silently ignored.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from custom_behaviors.env import EPISODE_LENGTH
+from custom_behaviors.errors import UserError
+from custom_behaviors.teacher_models import parse_imperfections
+
+if TYPE_CHECKING:  # config.py calls this from TrainConfig.__post_init__
+    from custom_behaviors.training.config import TrainConfig
+
+FEEDBACKS = ("scores", "preferences")
+PREFERENCE_SELECTIONS = ("disagreement", "uniform")
+PEBBLE_PRETRAIN_STEPS = 9_000  # PEBBLE's button-press scripts: num_unsup_steps=9000
+# Imperfections that change a 0-10 score, and those that only an answer to a query has.
+SCORE_ONLY_IMPERFECTIONS = ("gauss", "integer")
+PREFERENCE_ONLY_IMPERFECTIONS = ("equal",)
+# Settings of one kind only, with their defaults.
+SCORE_SETTINGS = {
+    "label_mode": "adaptive",
+    "pair_sampling": "priority",
+    "query_selection": "kmeans",
+}
+PREFERENCE_SETTINGS = {
+    "segment_length": 50,
+    "ensemble_size": 3,
+    "preference_selection": "disagreement",
+}
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def check_feedback_settings(config: TrainConfig) -> None:
+    """Refuse settings of the other feedback kind; resolve `pretrain_steps` (-1: the kind's
+    default). Raises UserError naming the flag and its value."""
+    preferences = config.feedback == "preferences"
+    if config.pretrain_steps < -1:
+        raise UserError(
+            f"--pretrain-steps {config.pretrain_steps}: expected 0 or more "
+            f"(-1: {PEBBLE_PRETRAIN_STEPS} with --feedback preferences, 0 with scores)"
+        )
+    if config.pretrain_steps == -1:
+        config.pretrain_steps = PEBBLE_PRETRAIN_STEPS if preferences else 0
+    other, theirs = (
+        (SCORE_SETTINGS, "scores") if preferences else (PREFERENCE_SETTINGS, "preferences")
+    )
+    for name, default in other.items():
+        if getattr(config, name) != default:
+            raise UserError(
+                f"{_flag(name)} {getattr(config, name)!r} is a setting of --feedback {theirs}; "
+                f"this run's feedback is {config.feedback}"
+            )
+    if not preferences and config.pretrain_steps > 0:
+        raise UserError(
+            f"--pretrain-steps {config.pretrain_steps}: unsupervised pre-training is PEBBLE's, "
+            "a setting of --feedback preferences"
+        )
+    refused = PREFERENCE_ONLY_IMPERFECTIONS if not preferences else SCORE_ONLY_IMPERFECTIONS
+    for step in parse_imperfections(config.teacher_noise):
+        if step.kind in refused:
+            answer = "a score" if preferences else "a preference"
+            raise UserError(
+                f"--teacher-noise {config.teacher_noise!r}: {step.kind} changes {answer}, and "
+                f"this run's feedback is {config.feedback} (preferences take mistake, skip, "
+                "equal and myopic; scores take gauss, integer, mistake, skip and myopic)"
+            )
+    if preferences and config.reward != "learned":
+        raise UserError(
+            f"--feedback preferences teaches a learned reward; --reward {config.reward} takes no "
+            "feedback: drop --feedback"
+        )
+    if preferences and config.segment_length > EPISODE_LENGTH:
+        raise UserError(
+            f"--segment-length {config.segment_length}: longer than an episode "
+            f"({EPISODE_LENGTH} steps); expected 1-{EPISODE_LENGTH}"
+        )
