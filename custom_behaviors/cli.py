@@ -12,16 +12,21 @@ from custom_behaviors.errors import UserError
 from custom_behaviors.human.options import add_page_flags
 from custom_behaviors.sweep.commands import add_sweep_commands
 from custom_behaviors.teacher_check_command import add_check_teacher_command
-from custom_behaviors.training.config import TrainConfig
+from custom_behaviors.training.config import RENAMED, TrainConfig
 
 
 def add_train_settings(parser: argparse.ArgumentParser) -> None:
     """One flag per `TrainConfig` field, defaulting to None so only given ones override."""
+    old_names = {new: old for old, new in RENAMED.items()}
     for entry in fields(TrainConfig):
-        flag = "--" + entry.name.replace("_", "-")
+        flags = [
+            "--" + name.replace("_", "-")
+            for name in (entry.name, old_names.get(entry.name))
+            if name
+        ]
         kind = type(entry.default)
         parser.add_argument(
-            flag,
+            *flags,
             dest=entry.name,
             type=kind,
             default=None,
@@ -30,7 +35,7 @@ def add_train_settings(parser: argparse.ArgumentParser) -> None:
         )
 
 
-RESUME_EXTENDS = ("total_steps", "max_scores")  # the budgets a resumed run may raise
+RESUME_EXTENDS = ("total_steps", "max_feedback")  # the budgets a resumed run may raise
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -56,7 +61,7 @@ def _train(args: argparse.Namespace) -> int:
             dropped = ", ".join("--" + key.replace("_", "-") for key in fixed)
             raise UserError(
                 f"--resume continues a run with its own settings; drop {dropped} "
-                f"(only --total-steps and --max-scores may be raised on resume)"
+                f"(only --total-steps and --max-feedback may be raised on resume)"
             )
         run = RunDirectory.open(args.resume)
         finished = run.finished()
@@ -131,7 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         metavar="RUN",
         help="continue a stopped run from its last checkpoint "
-        "(with --total-steps or --max-scores: train on past the old budget)",
+        "(with --total-steps or --max-feedback: train on past the old budget)",
     )
     train.add_argument(
         "--full-budget",

@@ -191,7 +191,7 @@ def test_the_report_reads_partial_sweeps(
     # style success judged by side_press (the runs' own final evaluations) and by tip_vertical
     assert (
         rows["label_mode=adaptive"]
-        == "2 of 3 2 of 3 1500 (1000-2000) 10 150 (100-200) 95% (90-100%) 25%"
+        == "2 of 3 2 of 3 1500 (1000-2000) 10 scores 150 (100-200) 95% (90-100%) 25%"
     )
     assert rows["label_mode=hard"] == "0 of 3 0 of 3 - - - - -"
     assert (out / "report.txt").read_text().startswith(text.split("\n\n")[0])

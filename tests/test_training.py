@@ -132,7 +132,7 @@ def test_a_finished_run_trains_on_when_its_budget_is_raised(
         == 0
     )
     run = RunDirectory.open(run_dir)
-    assert (run.config().total_steps, run.config().max_scores) == (1200, 50)
+    assert (run.config().total_steps, run.config().max_feedback) == (1200, 50)
     assert run.metrics("extended")[0]["env_steps"] == 600
     assert [e["env_steps"] for e in run.metrics("eval")] == [600, 1200]
     episodes = [e["episode"] for e in run.metrics("episode")]
@@ -286,7 +286,7 @@ def test_eval_prints_the_cross_teacher_matrix(
             "unknown teacher 'no_such_teacher'; "
             "installed teachers: human, side_press, tip_vertical",
         ),
-        (["--max-scores", "-5"], "--max-scores -5: expected 0 or more"),
+        (["--max-scores", "-5"], "--max-feedback -5: expected 0 or more"),
         (["--total-steps", "0"], "--total-steps 0: expected a positive number"),
     ],
 )

@@ -31,8 +31,10 @@ def run_progress(run_dir: Path, scores_used: int, stage: int) -> dict[str, Any]:
     """Feedback used of the budget, the schedule's stage, and every evaluation so far
     (env steps, success, style success, scores used then): the learning curve's points."""
     try:
-        budget = int(json.loads((run_dir / "config.json").read_text())["max_scores"])
-    except (OSError, ValueError, KeyError):
+        config = json.loads((run_dir / "config.json").read_text())
+        # max_scores: the setting's name in runs written before preferences came
+        budget = int(config.get("max_feedback", config.get("max_scores")))
+    except (OSError, ValueError, KeyError, TypeError):
         budget = None
     rows = _lines(run_dir)
     evaluations = [

@@ -1,4 +1,4 @@
-"""Learning curves of a sweep: style success against env steps and against scores used.
+"""Learning curves of a sweep: style success against env steps and against feedback used.
 
 One line per setting: the median over its seeds, with the min-max band. Seeds are evaluated at
 the same env steps but not at the same scores used, so each seed's curve is read as a step
@@ -16,7 +16,15 @@ from typing import Any
 
 import numpy as np
 
-AXES = (("env_steps", "env steps"), ("scores_used", "scores used"))
+# Feedback used: scores or answered preference queries, whichever the trial was taught by.
+AXES = (("env_steps", "env steps"), ("feedback_used", "feedback used (scores or preferences)"))
+
+
+def _with_feedback(row: dict[str, Any]) -> dict[str, Any]:
+    """Rows written before preferences came hold scores_used only: that is their feedback."""
+    if "feedback_used" in row or "scores_used" not in row:
+        return row
+    return {**row, "feedback_used": row["scores_used"]}
 
 
 def seed_band(
@@ -24,6 +32,7 @@ def seed_band(
 ) -> tuple[np.ndarray, ...]:
     """x, median, min and max of style success over seeds (NaN where no seed has a value);
     `ended[i]`: seed i finished, so its last value holds to the end of the axis."""
+    runs = [[_with_feedback(row) for row in rows] for rows in runs]
     xs = np.unique(np.concatenate([[row[x_key] for row in rows] for rows in runs]))
     values = np.full((len(runs), len(xs)), np.nan)
     for index, rows in enumerate(runs):

@@ -18,6 +18,7 @@ from typing import Any
 from custom_behaviors.errors import UserError
 from custom_behaviors.sweep.spec import SweepSpec, Trial
 from custom_behaviors.training import run_directory as layout
+from custom_behaviors.training.config import renamed
 
 SWEEP_FILE = "sweep.json"
 
@@ -34,6 +35,12 @@ def check_out(out: Path, spec: SweepSpec, source: Path) -> None:
             "not a sweep; give an empty or new folder"
         )
     held, given = read_sweep(out)["spec"], spec.to_dict()
+    # A spec written before a setting was renamed is the same spec under the new name.
+    held = {
+        **held,
+        "base": renamed(held.get("base", {})),
+        "grid": renamed(held.get("grid", {})),
+    }
     if held != given:
         changed = sorted(key for key in set(held) | set(given) if held.get(key) != given.get(key))
         raise UserError(

@@ -78,6 +78,18 @@ def spread(values: Sequence[float], unit: str = "", percent: bool = False) -> st
     return f"{mid:.0f}{unit} ({low:.0f}-{high:.0f}{unit})"
 
 
+def feedback_used(row: dict[str, Any]) -> int:
+    """Feedback items used at an evaluation; rows from before preferences hold scores_used."""
+    return int(row.get("feedback_used", row["scores_used"]))
+
+
+def feedback_spread(rows: Sequence[dict[str, Any]]) -> str:
+    """`spread` of the feedback used, naming its kind (`30 (20-60) scores`)."""
+    kinds = sorted({row.get("feedback_kind", "scores") for row in rows})
+    figure = spread([feedback_used(row) for row in rows])
+    return figure if figure == "-" else f"{figure} {'/'.join(kinds)}"
+
+
 def table(results: Sequence[SettingResult]) -> str:
     teachers = installed_teachers()
     teachers += sorted({t for r in results for t in r.final} - set(teachers))
@@ -86,7 +98,7 @@ def table(results: Sequence[SettingResult]) -> str:
         "finished",
         f"reached {STYLE_TARGET:.0%}",
         "env steps",
-        "scores used",
+        "feedback used",
         "wall s",
         *[f"final {t}" for t in teachers],
     )
@@ -99,7 +111,7 @@ def table(results: Sequence[SettingResult]) -> str:
                 f"{r.finished} of {r.seeds}",
                 f"{len(firsts)} of {r.seeds}",
                 spread([row["env_steps"] for row in firsts]),
-                spread([row["scores_used"] for row in firsts]),
+                feedback_spread(firsts),
                 spread([row["wall_seconds"] for row in firsts]),
                 *[spread(r.final.get(t, []), percent=True) for t in teachers],
             )
@@ -115,7 +127,8 @@ def write_report(out: Path, cross_episodes: int) -> tuple[str, Path, Path]:
     text = table(results)
     note = (
         f"reached {STYLE_TARGET:.0%}: seeds with an evaluation at >= {STYLE_TARGET:.0%} style "
-        "success; env steps, scores used, wall s: at the first such evaluation, median "
+        "success; env steps, feedback used (scores, or answered preference queries), wall s: "
+        "at the first such evaluation, median "
         "(min-max) over those seeds; final T: style success of the final model judged by "
         "teacher T, over finished seeds (its own teacher: the run's final evaluation; the "
         f"others: {cross_episodes} episodes)"

@@ -19,6 +19,7 @@ from custom_behaviors.errors import UserError
 from custom_behaviors.sweep.spec import Trial
 from custom_behaviors.sweep.trial import is_finished, payload, run_trial, trial_path
 from custom_behaviors.training.run_directory import RunDirectory
+from custom_behaviors.training.summary import feedback_cell
 
 CONNECT_TIMEOUT_S = 5.0
 TUNE_FOLDER = "tune"  # OUT/tune/: Tune's own experiment records (the run directories are ours)
@@ -85,7 +86,7 @@ def result_line(name: str, path: Path) -> str:
     return (
         f"{name}: style success {s['style_success']:.0%}, success {s['success']:.0%}, "
         f"teacher score {s['teacher_score']:.1f}, {s['env_steps']} env steps, "
-        f"{s['scores_used']} scores, {s['wall_seconds']:.0f} s"
+        f"{feedback_cell(s)}, {s['wall_seconds']:.0f} s"
     )
 
 

@@ -21,7 +21,7 @@ from typing import Any
 
 from custom_behaviors import registry
 from custom_behaviors.errors import UserError
-from custom_behaviors.training.config import TrainConfig
+from custom_behaviors.training.config import TrainConfig, renamed
 
 try:
     import tomllib
@@ -103,10 +103,15 @@ def parse_spec(raw: dict[str, Any]) -> SweepSpec:
     for section in SECTIONS:
         if not isinstance(raw.get(section, {}), dict):
             raise UserError(f"{section} must be a table [{section}], not {raw[section]!r}")
-    base = {key: _checked(f"base.{key}", key, value) for key, value in raw.get("base", {}).items()}
+    sections = {}
+    for section in ("base", "grid"):
+        try:  # a setting's old name (max_scores) is its new one (max_feedback)
+            sections[section] = renamed(raw.get(section, {}))
+        except UserError as error:
+            raise UserError(f"[{section}]: {error}") from None
+    base = {key: _checked(f"base.{key}", key, value) for key, value in sections["base"].items()}
     grid = {
-        key: _checked_list(f"grid.{key}", key, values)
-        for key, values in raw.get("grid", {}).items()
+        key: _checked_list(f"grid.{key}", key, values) for key, values in sections["grid"].items()
     }
     seeds = _seeds(raw.get("seeds"))
     spec = SweepSpec(base, grid, seeds)

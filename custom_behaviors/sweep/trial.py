@@ -59,7 +59,7 @@ def run_trial(config: dict[str, Any]) -> None:
         if evaluations:
             tune.report(_reportable(evaluations[-1]))
         return
-    trainer = open_trainer(path, TrainConfig(**trial["settings"]))
+    trainer = open_trainer(path, TrainConfig.from_settings(trial["settings"]))
     trainer.evaluation_listeners.append(lambda metrics: tune.report(_reportable(metrics)))
     trainer.train()
     if trial["cross_episodes"] > 0:  # here, on the trial's own core, so the report stays cheap

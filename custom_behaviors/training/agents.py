@@ -63,6 +63,11 @@ def make_agent(config: TrainConfig, env: gym.Env | object) -> OffPolicyAlgorithm
         verbose=0,
         device="cpu",
     )
+    if config.feedback == "preferences" and config.pretrain_steps > 0:
+        # PEBBLE's pre-training samples a k-NN state-entropy reward from the buffer.
+        from custom_behaviors.training.state_entropy import EntropyReplayBuffer
+
+        kwargs["replay_buffer_class"] = EntropyReplayBuffer
     if config.algorithm == "td3":
         action_dim = env.action_space.shape[0]
         kwargs["action_noise"] = NormalActionNoise(np.zeros(action_dim), 0.1 * np.ones(action_dim))

@@ -26,6 +26,7 @@ class TrainingCallback(BaseCallback):
         """Returns False to end training: SB3's way for a callback to stop `learn`."""
         trainer = self.trainer
         steps = self.num_timesteps
+        trainer.pretraining_step(steps)
         for record in trainer.wrapper.pop_finished():
             try:
                 episode, scoring = trainer.loop.on_episode(record)

@@ -10,10 +10,29 @@ from custom_behaviors.reward_learning.labels import LABEL_MODES
 from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS
 from custom_behaviors.reward_learning.query_selection import QUERY_SELECTIONS
 from custom_behaviors.teacher_models import parse_imperfections
+from custom_behaviors.training.feedback_settings import (
+    FEEDBACKS,
+    PEBBLE_PRETRAIN_STEPS,
+    PREFERENCE_SELECTIONS,
+    check_feedback_settings,
+)
 from custom_behaviors.training.rewards import REWARD_SCALINGS
 
 ALGORITHMS = ("sac", "td3", "tqc")
 REWARDS = ("learned", "true", "sparse")
+# Settings renamed since runs were first written: old name -> new name (config.json, sweep specs).
+RENAMED = {"max_scores": "max_feedback"}
+
+
+def renamed(settings: dict[str, Any]) -> dict[str, Any]:
+    """`settings` with old setting names replaced by their new ones; both given is refused."""
+    out = dict(settings)
+    for old, new in RENAMED.items():
+        if old in out:
+            if new in out:
+                raise UserError(f"{old} and {new} are one setting; give only {new}")
+            out[new] = out.pop(old)
+    return out
 
 
 def _setting(default: Any, help: str, choices: tuple[str, ...] | None = None) -> Any:
@@ -42,7 +61,31 @@ class TrainConfig:
         "(0: train all --total-steps)",
     )
     stop_evaluations: int = _setting(2, "evaluations in a row that must reach --stop-style-success")
-    max_scores: int = _setting(300, "budget of scores: scoring stops once this many were given")
+    feedback: str = _setting(
+        "scores",
+        "what the teacher gives: 0-10 scores of whole episodes (the paper's method) or pairwise "
+        "preferences of segments (the PEBBLE baseline)",
+        FEEDBACKS,
+    )
+    max_feedback: int = _setting(
+        300,
+        "budget of feedback items (scores, or answered preference queries): feedback stops once "
+        "this many were given (--max-scores is the old name)",
+    )
+    # PEBBLE (Lee et al., 2021) with BPref's scripted teacher; used with --feedback preferences.
+    segment_length: int = _setting(50, "preferences: env steps per segment of a query")
+    pretrain_steps: int = _setting(
+        -1,
+        "preferences: env steps of unsupervised pre-training on a k-NN state-entropy reward after "
+        f"the warm-up (-1: PEBBLE's {PEBBLE_PRETRAIN_STEPS} with preferences, 0 with scores)",
+    )
+    ensemble_size: int = _setting(3, "preferences: reward networks in the ensemble (PEBBLE: 3)")
+    preference_selection: str = _setting(
+        "disagreement",
+        "preferences: which segment pairs to ask about: largest disagreement of the ensemble "
+        "(PEBBLE) or uniform (ablation)",
+        PREFERENCE_SELECTIONS,
+    )
     reward: str = _setting(
         "learned",
         "reward the agent learns on: learned from scores, the teacher's true per-step intent, "
@@ -131,6 +174,8 @@ class TrainConfig:
             "net_width",
             "buffer_size",
             "threads",
+            "segment_length",
+            "ensemble_size",
         )
         for name in positive:
             if getattr(self, name) <= 0:
@@ -140,7 +185,7 @@ class TrainConfig:
         for name in (
             "stage1_max_scores",
             "query_pool",
-            "max_scores",
+            "max_feedback",
             "warmup_steps",
             "reward_updates",
             "record_every",
@@ -161,12 +206,14 @@ class TrainConfig:
         self.teacher_noise = ",".join(str(step) for step in parse_imperfections(self.teacher_noise))
         if not 0.0 < self.gamma <= 1.0 or not 0.0 < self.tau <= 1.0 or self.learning_rate <= 0:
             raise UserError("--gamma and --tau must be in (0, 1], --learning-rate > 0")
+        check_feedback_settings(self)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> TrainConfig:
+        values = renamed(values)  # a config.json written before a setting was renamed
         known = {entry.name for entry in fields(cls)}
         unknown = set(values) - known
         if unknown:
@@ -174,3 +221,8 @@ class TrainConfig:
         # Settings that came later, as the runs written before them behaved: r_theta as it is,
         # and the whole step budget.
         return cls(**{"reward_scaling": "none", "stop_style_success": 0.0, **values})
+
+    @classmethod
+    def from_settings(cls, settings: dict[str, Any]) -> TrainConfig:
+        """A new run's config from settings that may use old names (a sweep spec, a trial)."""
+        return cls(**renamed(settings))

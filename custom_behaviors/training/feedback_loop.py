@@ -52,7 +52,7 @@ class FeedbackLoop:
             config.stage2_scores,
             config.stage2_every,
             config.stage2_switch,
-            budget=config.max_scores if config.reward == "learned" else 0,
+            budget=config.max_feedback if config.reward == "learned" else 0,
             stage1_max_scores=config.stage1_max_scores,
         )
         self.candidates: list[tuple[int, EpisodeRecord]] = []
@@ -66,9 +66,26 @@ class FeedbackLoop:
     def model(self) -> RewardModel:
         return self.learned.model
 
+    feedback_kind = "scores"
+    pretraining = False  # unsupervised pre-training is the preference loop's (PEBBLE)
+
     @property
     def scores_used(self) -> int:
         return self.buffer.num_scores_given
+
+    @property
+    def feedback_used(self) -> int:
+        """Feedback items used (the budget's unit): here, scores."""
+        return self.scores_used
+
+    def next_unused_episode(self, index: int) -> int:
+        """Past every episode in the scoring buffer: ones stored after the checkpoint keep
+        their numbers, so new ones start past them."""
+        stored = [self.buffer.trajectory(i).episode_index for i in range(1, len(self.buffer) + 1)]
+        return max([index, *[(e or 0) + 1 for e in stored]])
+
+    def close(self) -> None:
+        self.buffer.close()
 
     def learned_return(self, record: EpisodeRecord) -> float:
         if not self.learned.trained:
@@ -143,6 +160,8 @@ class FeedbackLoop:
             "scored_episodes": [episode.episode_index for episode in episodes],
             "scores": given,
             "scores_used": self.scores_used,
+            "feedback_used": self.feedback_used,
+            "feedback_kind": self.feedback_kind,
             "stage": self.schedule.stage,
         }
         if fidelity is not None:

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from custom_behaviors import registry
 from custom_behaviors.errors import UserError
+from custom_behaviors.preferences import check_preference_teacher
 from custom_behaviors.teacher import load_teacher
+from custom_behaviors.teacher_models import make_imperfect
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.rewards import TrueReward
 
@@ -26,3 +28,10 @@ def check_plugins(config: TrainConfig) -> None:
         )
     if config.reward == "true":
         TrueReward(teacher)  # refuses a teacher with no per-step intent
+    if config.feedback == "preferences":
+        if teacher.interactive:
+            raise UserError(
+                f"--feedback preferences: teacher {config.teacher!r} is a person at the scoring "
+                "page, which asks for scores only; use --feedback scores"
+            )
+        check_preference_teacher(make_imperfect(teacher, config.teacher_noise, config.seed))

@@ -63,8 +63,10 @@ class RunDirectory:
             raise UserError(f"{self.path / CONFIG} is damaged: expected a JSON object")
         return TrainConfig.from_dict(values)
 
-    def extend(self, total_steps: int | None = None, max_scores: int | None = None) -> TrainConfig:
-        """Extend the run's step budget or change its score budget before a resume; returns the
+    def extend(
+        self, total_steps: int | None = None, max_feedback: int | None = None
+    ) -> TrainConfig:
+        """Extend the run's step budget or change its feedback budget before a resume; returns the
         new config.
 
         Only these two can change: every other setting shaped what the run has learned so far.
@@ -80,7 +82,7 @@ class RunDirectory:
             )
         changes: dict[str, Any] = {
             k: v
-            for k, v in (("total_steps", total_steps), ("max_scores", max_scores))
+            for k, v in (("total_steps", total_steps), ("max_feedback", max_feedback))
             if v is not None
         }
         finished = self.finished()

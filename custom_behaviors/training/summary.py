@@ -25,12 +25,18 @@ def _cell(value: Any) -> str:
     return str(value)
 
 
+def feedback_cell(row: dict[str, Any]) -> str:
+    """`30 scores`, `120 preferences`: the feedback used and its kind (rows from before
+    preferences have only scores_used)."""
+    return f"{row.get('feedback_used', row['scores_used'])} {row.get('feedback_kind', 'scores')}"
+
+
 def summary_table(summaries: Sequence[dict[str, Any]]) -> str:
     header = (
         "teacher",
         "reward",
         "env steps",
-        "scores used",
+        "feedback used",
         "success",
         "style success",
         "teacher score",
@@ -41,7 +47,7 @@ def summary_table(summaries: Sequence[dict[str, Any]]) -> str:
             s["teacher"],
             s["reward"],
             s["env_steps"],
-            s["scores_used"],
+            feedback_cell(s),
             f"{s['success']:.0%}",
             f"{s['style_success']:.0%}",
             s["teacher_score"],

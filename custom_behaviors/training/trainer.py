@@ -18,8 +18,7 @@ from tqdm import tqdm
 
 from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
-from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
+from custom_behaviors.reward_learning.reward_ensemble import load_reward_model
 from custom_behaviors.teacher import Teacher, load_teacher
 from custom_behaviors.teacher_models import ImperfectTeacher, make_imperfect, without_noise
 from custom_behaviors.training import run_directory as layout
@@ -36,9 +35,8 @@ from custom_behaviors.training.checkpoint import (
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.evaluation import TeacherMetrics, judge, run_policy
 from custom_behaviors.training.feedback_env import FeedbackEnv
-from custom_behaviors.training.feedback_loop import FeedbackLoop
+from custom_behaviors.training.feedback_setup import make_feedback
 from custom_behaviors.training.rewards import (
-    LearnedReward,
     SparseReward,
     StepReward,
     TrueReward,
@@ -46,6 +44,7 @@ from custom_behaviors.training.rewards import (
 )
 from custom_behaviors.training.run_directory import RunDirectory
 from custom_behaviors.training.run_lock import RunLock
+from custom_behaviors.training.state_entropy import reset_critic
 
 
 def make_teacher(config: TrainConfig) -> Teacher:
@@ -67,26 +66,12 @@ class Trainer:
         self.eval_env = RobotTaskEnv(robot=config.robot, task=config.task)
         obs_dim = self.env.observation_space.shape[0]
         act_dim = self.env.action_space.shape[0]
-        self.buffer = ScoringBuffer(run.scores_path)
-        self.learned = LearnedReward(
-            RewardModel(
-                obs_dim,
-                act_dim,
-                RewardModelConfig(
-                    input=config.reward_input,
-                    label_mode=config.label_mode,
-                    pair_sampling=config.pair_sampling,
-                    seed=config.seed,
-                ),
-            ),
-            scaling=config.reward_scaling,
+        self.learned, self.loop = make_feedback(
+            config, self.teacher, run.scores_path, obs_dim, act_dim
         )
         self.wrapper = FeedbackEnv(self.env, self._step_reward())
         self.vec_env = DummyVecEnv([lambda: self.wrapper])
         self.agent = make_agent(config, self.vec_env)
-        self.loop = FeedbackLoop(
-            config, self.teacher, self.buffer, self.learned, np.random.default_rng(config.seed)
-        )
         self.show_progress = show_progress
         self.started = time.perf_counter()
         self.elapsed_before = 0.0
@@ -113,7 +98,7 @@ class Trainer:
         checkpoint = run.latest_checkpoint()
         if checkpoint is None:
             # Killed before the first checkpoint: start the agent over, keep every score.
-            trainer.loop.episode_index = trainer._next_unused_episode(0)
+            trainer.loop.episode_index = trainer.loop.next_unused_episode(0)
         else:
             trainer._restore(checkpoint)
         if trainer.loop.update_reward_model():  # scores given after the checkpoint count too
@@ -124,10 +109,10 @@ class Trainer:
         state = read_state(checkpoint)
         self.agent = load_agent(self.config, checkpoint / AGENT_FILE, self.vec_env)
         self.agent.load_replay_buffer(checkpoint / REPLAY_BUFFER_FILE)
-        self.learned.model = RewardModel.load(checkpoint / REWARD_MODEL_FILE)
+        self.learned.model = load_reward_model(checkpoint / REWARD_MODEL_FILE)
         self.learned.load_state_dict(state.reward)
         self.loop.load_state_dict(state.loop)
-        self.loop.episode_index = self._next_unused_episode(self.loop.episode_index)
+        self.loop.episode_index = self.loop.next_unused_episode(self.loop.episode_index)
         if (
             isinstance(self.teacher, ImperfectTeacher) and state.teacher is not None
         ):  # older ones lack it
@@ -135,11 +120,6 @@ class Trainer:
         self.elapsed_before = state.wall_seconds
         self.evaluations = state.evaluations
         self.satisfied_streak = state.satisfied_streak
-
-    def _next_unused_episode(self, index: int) -> int:
-        # Episodes scored after the checkpoint keep their numbers: new ones start past them.
-        scored = [self.buffer.trajectory(i).episode_index for i in range(1, len(self.buffer) + 1)]
-        return max([index, *[(e or 0) + 1 for e in scored]])
 
     def checkpoint(self, steps: int) -> None:
         folder = self.run.new_checkpoint_folder()
@@ -160,6 +140,18 @@ class Trainer:
         layout.write_json(folder / STATE_FILE, state.to_json())
         self.run.commit_checkpoint(folder)
 
+    def pretraining_step(self, steps: int) -> None:
+        """PEBBLE's unsupervised phase, called at every env step: SAC samples the k-NN
+        state-entropy reward until warm-up plus pre-training steps are done; then the critic is
+        reset and the loop asks its first round (`state_entropy`)."""
+        if not self.loop.pretraining:
+            return
+        if steps >= self.config.warmup_steps + self.config.pretrain_steps:
+            self.loop.end_pretraining()
+            reset_critic(self.agent)
+            self.run.log("pretrained", env_steps=steps)
+        self.agent.replay_buffer.intrinsic = self.loop.pretraining
+
     # Evaluation
 
     @property
@@ -175,6 +167,8 @@ class Trainer:
         self.last_eval = {
             "env_steps": steps,
             "scores_used": self.loop.scores_used,
+            "feedback_used": self.loop.feedback_used,
+            "feedback_kind": self.loop.feedback_kind,
             "wall_seconds": round(self.wall_seconds, 1),
             **asdict(metrics),
         }
@@ -230,7 +224,10 @@ class Trainer:
             return
         self.bar.n = steps
         if steps % 100 == 0:
-            postfix = {"episodes": self.loop.episode_index, "scores": self.loop.scores_used}
+            postfix = {
+                "episodes": self.loop.episode_index,
+                "feedback": f"{self.loop.feedback_used} {self.loop.feedback_kind}",
+            }
             if self.last_eval:
                 postfix["style"] = f"{self.last_eval['style_success']:.0%}"
                 postfix["score"] = f"{self.last_eval['teacher_score']:.1f}"
@@ -272,13 +269,14 @@ class Trainer:
             **self.last_eval,
             "teacher": self.teacher.name,
             "reward": self.config.reward,
+            "feedback_kind": self.loop.feedback_kind,
             "stopped": "satisfied" if self.satisfied else "step budget",
         }
         self.run.log("summary", **summary)
         return summary
 
     def close(self) -> None:
-        self.buffer.close()
+        self.loop.close()
         self.env.close()
         self.eval_env.close()
         self.lock.release()
