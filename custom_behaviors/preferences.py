@@ -37,7 +37,7 @@ ANSWERS = (0.0, 0.5, 1.0)  # a, equal, b: the probability that b is preferred
 
 def segment(record: EpisodeRecord, start: int, length: int) -> EpisodeRecord:
     """Steps [start, start + length) of an episode, as a record of its own."""
-    if not 0 <= start and start + length <= len(record) and length >= 1:
+    if not (0 <= start and start + length <= len(record) and length >= 1):
         raise ValueError(
             f"segment [{start}, {start + length}) is not inside an episode of {len(record)} steps"
         )
