@@ -13,6 +13,8 @@ import numpy as np
 
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
+from custom_behaviors.reward_learning.preference_buffer import PreferenceSet
+from custom_behaviors.reward_learning.reward_ensemble import RewardEnsemble
 from custom_behaviors.reward_learning.reward_model import RewardModel
 from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
 from custom_behaviors.teacher import ScriptedTeacher, Teacher
@@ -49,7 +51,7 @@ class LearnedReward:
     without it the label mode would also change how greedy the agent is.
     """
 
-    def __init__(self, model: RewardModel, scaling: str = "standardize") -> None:
+    def __init__(self, model: RewardModel | RewardEnsemble, scaling: str = "standardize") -> None:
         if scaling not in REWARD_SCALINGS:
             raise UserError(f"reward scaling {scaling!r} is not one of {REWARD_SCALINGS}")
         self.model = model
@@ -57,9 +59,12 @@ class LearnedReward:
         self.trained = False
         self.offset, self.scale = 0.0, 1.0
 
-    def update(self, scored: ScoredSet, steps: int, rng: np.random.Generator) -> dict[str, float]:
-        """Train r_theta on the scored set, then refit the agent's scaling to it; the reward is
-        live (non-zero) from here on. Returns the model's and the scaling's metrics."""
+    def update(
+        self, scored: ScoredSet | PreferenceSet, steps: int, rng: np.random.Generator
+    ) -> dict[str, float]:
+        """Train r_theta on the scored set (an ensemble: on the answered preference queries),
+        then refit the agent's scaling to its steps; the reward is live (non-zero) from here
+        on. Returns the model's and the scaling's metrics."""
         metrics = {
             f"reward_{key}": value for key, value in self.model.update(scored, steps, rng).items()
         }
