@@ -1,0 +1,119 @@
+"""The benchmark teachers in benchmarks/teachers/: loaded by path spec as a user's plugin would be,
+each ranks its own scripted press above random actions and above a press off its style, and its
+`satisfied` tells the two apart. Real physics, one short episode per case."""
+
+from __future__ import annotations
+
+import importlib.util
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from custom_behaviors.env import RobotTaskEnv
+from custom_behaviors.episode import EpisodeRecord
+from custom_behaviors.reference_episodes import (
+    HARD_PUSH,
+    LIGHT_PUSH,
+    Policy,
+    fingertip_press,
+    random_actions,
+    run_episode,
+    tip_press,
+)
+from custom_behaviors.teacher import ScriptedTeacher, Teacher, load_teacher
+
+TEACHERS = Path(__file__).resolve().parents[1] / "benchmarks" / "teachers"
+SEEDS = (0, 1)  # two button places per case: enough to catch a press that passes by chance
+
+
+def _diagonal_press() -> Policy:
+    """The scripted press off vertical_drop's path, loaded from its file beside the teachers."""
+    path = TEACHERS / "diagonal_press.py"
+    spec = importlib.util.spec_from_file_location("benchmark_diagonal_press", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.diagonal_press
+
+
+# spec (file:Class), its own style's scripted press, presses off its style.
+CASES: dict[str, tuple[str, Callable[[], Policy], dict[str, Callable[[], Policy]]]] = {
+    "tilted_tip_60": (
+        "tilted_tip_60.py:TiltedTip60",
+        lambda: fingertip_press(60.0),
+        {
+            "vertical tips": lambda: tip_press,
+            "tilt 45": lambda: fingertip_press(45.0),
+            "tilt 75": lambda: fingertip_press(75.0),
+        },
+    ),
+    "gentle_press": (
+        "gentle_press.py:GentlePress",
+        lambda: fingertip_press(push=LIGHT_PUSH),
+        {
+            "into the stop": lambda: tip_press,
+            "hard": lambda: fingertip_press(push=HARD_PUSH),
+        },
+    ),
+    "vertical_drop": (
+        "vertical_drop.py:VerticalDrop",
+        lambda: tip_press,
+        {"straight from the start": _diagonal_press},
+    ),
+}
+
+
+def _load(name: str) -> Teacher:
+    return load_teacher(f"{TEACHERS / CASES[name][0]}")
+
+
+_RUN: dict[str, list[EpisodeRecord]] = {}  # episodes by label: each runs once per session
+
+
+def _episodes(env: RobotTaskEnv, label: str, policy: Callable[[], Policy]) -> list[EpisodeRecord]:
+    """The SEEDS episodes of a policy, run on first use (the tests share them)."""
+    if label not in _RUN:
+        _RUN[label] = [run_episode(env, policy(), seed) for seed in SEEDS]
+    return _RUN[label]
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_loads_by_path_spec_with_its_own_name(name: str) -> None:
+    teacher = _load(name)
+    assert teacher.name == name and isinstance(teacher, ScriptedTeacher)
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_own_press_satisfies_and_outscores_random_and_off_style_presses(
+    env: RobotTaskEnv, name: str
+) -> None:
+    teacher = _load(name)
+    _, own_policy, off_style = CASES[name]
+    own = _episodes(env, f"{name} own", own_policy)
+    randoms = _episodes(env, "random", lambda: random_actions)
+    own_scores = [teacher.score(episode) for episode in own]
+    assert all(teacher.satisfied(episode) for episode in own)
+    assert min(own_scores) > max(teacher.score(episode) for episode in randoms) + 5.0
+    assert not any(teacher.satisfied(episode) for episode in randoms)
+    for what, policy in off_style.items():
+        for episode in _episodes(env, f"{name} {what}", policy):
+            assert episode.success, what  # it presses the button, only not this teacher's way
+            assert not teacher.satisfied(episode), what
+            assert teacher.score(episode) < min(own_scores) - 2.0, what
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_scores_and_intents_stay_in_range(env: RobotTaskEnv, name: str) -> None:
+    teacher = _load(name)
+    assert isinstance(teacher, ScriptedTeacher)
+    _, own_policy, off_style = CASES[name]
+    labelled = {f"{name} own": own_policy, "random": lambda: random_actions}
+    labelled |= {f"{name} {what}": policy for what, policy in off_style.items()}
+    for label, policy in labelled.items():
+        for episode in _episodes(env, label, policy):
+            intent = teacher.intent(episode)
+            assert intent.shape == (len(episode),)
+            assert np.all((intent >= 0.0) & (intent <= 1.0))
+            assert 0.0 <= teacher.score(episode) <= 10.0
