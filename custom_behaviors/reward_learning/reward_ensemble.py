@@ -4,7 +4,8 @@ Lee, Smith and Abbeel, "PEBBLE" (ICML 2021), as B-Pref's code runs it: each memb
 MLP as the score method's (`reward_net`), with its own initial weights and its own draws of
 answered queries; for a query (a, b) with answer y (the probability that b is preferred: 0,
 0.5 for equal, 1), P(b > a) = exp(R_b) / (exp(R_a) + exp(R_b)), R a segment's summed reward,
-and the loss is the cross-entropy against (1 - y, y). The agent's reward is the members'
+and the loss is the cross-entropy against (1 - y, y), trained in epochs until the members fit
+the answers (B-Pref's `learn_reward`). The agent's reward is the members'
 mean; their disagreement, the standard deviation of P(b > a) over members, picks the queries.
 """
 
@@ -23,6 +24,7 @@ from custom_behaviors.errors import UserError
 from custom_behaviors.reward_learning.preference_buffer import PreferenceSet
 from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
 
+FIT_ACCURACY = 0.97  # B-Pref stops a reward update once training accuracy exceeds this
 _FORMAT_NAME = "custom-behaviors reward ensemble"
 _FORMAT_VERSION = 1
 
@@ -52,13 +54,14 @@ class RewardEnsemble:
         return torch.from_numpy(flat.reshape(n, length, -1))
 
     def update(
-        self, answered: PreferenceSet, num_steps: int, rng: np.random.Generator
+        self, answered: PreferenceSet, max_epochs: int, rng: np.random.Generator
     ) -> dict[str, float]:
-        """`num_steps` Adam steps per member, each on `config.batch_size` answered queries drawn
-        with replacement (each member its own draws). Input normalisation is refitted to the
-        answered segments first. Returns loss (nats per query, mean over members and steps),
-        accuracy (of decided answers, the fraction the member's returns agreed with when the
-        step was taken) and num_trajectories (answered queries)."""
+        """Train as B-Pref's `learn_reward` does: epochs over every answered query, each member
+        its own shuffle in batches of `config.batch_size`, until the members' training accuracy
+        over an epoch exceeds `FIT_ACCURACY` or `max_epochs` are done. Input normalisation is
+        refitted to the answered segments first. Returns loss (nats per query, mean over the
+        last epoch's batches), accuracy (the last epoch's, over decided answers: an "equal"
+        has no side to agree with), epochs and num_trajectories (answered queries)."""
         n = len(answered)
         if n < 1:
             raise ValueError("the reward ensemble needs at least 1 answered query")
@@ -72,30 +75,39 @@ class RewardEnsemble:
         labels = torch.from_numpy(answered.labels.astype(np.float32))
         targets = torch.stack([1.0 - labels, labels], dim=1)
         losses: list[float] = []
-        agreed = decided = 0
+        accuracy, epochs = float("nan"), 0
         for member in self.members:
             member.net.train()
-            for _ in range(num_steps):
-                batch = torch.from_numpy(rng.integers(0, n, self.config.batch_size))
-                logits = torch.stack(
-                    [member.net(inputs_a[batch]).sum(-1), member.net(inputs_b[batch]).sum(-1)],
-                    dim=1,
-                )
-                loss = F.cross_entropy(logits, targets[batch])
-                member.optimizer.zero_grad(set_to_none=True)
-                loss.backward()
-                member.optimizer.step()
-                with torch.no_grad():
-                    target = labels[batch]
-                    sure = target != 0.5
-                    agree = (logits[:, 1] > logits[:, 0]) == (target > 0.5)
-                    agreed += int(agree[sure].sum())
-                    decided += int(sure.sum())
-                losses.append(loss.item())
+        while epochs < max_epochs:
+            epochs += 1
+            losses, agreed, decided = [], 0, 0
+            for member in self.members:
+                order = torch.from_numpy(rng.permutation(n))
+                for batch in order.split(self.config.batch_size):
+                    logits = torch.stack(
+                        [member.net(inputs_a[batch]).sum(-1), member.net(inputs_b[batch]).sum(-1)],
+                        dim=1,
+                    )
+                    loss = F.cross_entropy(logits, targets[batch])
+                    member.optimizer.zero_grad(set_to_none=True)
+                    loss.backward()
+                    member.optimizer.step()
+                    with torch.no_grad():
+                        target = labels[batch]
+                        sure = target != 0.5
+                        agree = (logits[:, 1] > logits[:, 0]) == (target > 0.5)
+                        agreed += int(agree[sure].sum())
+                        decided += int(sure.sum())
+                    losses.append(loss.item())
+            accuracy = agreed / decided if decided else float("nan")
+            if not decided or accuracy > FIT_ACCURACY:
+                break
+        for member in self.members:
             member.net.eval()
         return {
             "loss": float(np.mean(losses)) if losses else float("nan"),
-            "accuracy": agreed / decided if decided else float("nan"),
+            "accuracy": accuracy,
+            "epochs": float(epochs),
             "num_trajectories": float(n),
         }
 

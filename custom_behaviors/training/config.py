@@ -112,7 +112,11 @@ class TrainConfig:
         "choose each round's episodes from at least the last N unanswered ones "
         "(0: only those since the last round, the paper's)",
     )
-    reward_updates: int = _setting(100, "reward-model gradient steps after each scoring round")
+    reward_updates: int = _setting(
+        100,
+        "reward-model gradient steps after each scoring round (preferences: at most this many "
+        "epochs over the answered queries, until a training accuracy of 0.97, as B-Pref)",
+    )
     reward_input: str = _setting(
         "state", "reward net input: state or state_action", ("state", "state_action")
     )
