@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from custom_behaviors.cli import main
+from custom_behaviors.errors import UserError
 from custom_behaviors.sweep import cross_check, report, runner
 from custom_behaviors.sweep.out_folder import SWEEP_FILE, write_sweep
 from custom_behaviors.sweep.spec import load_spec, parse_spec
@@ -113,6 +114,41 @@ def test_the_benchmark_specs_are_valid(spec: Path) -> None:
     trials = load_spec(spec).trials()
     # At least 3 seeds a setting: fewer is an anecdote, not a measurement.
     assert len(trials) >= 3 and len({trial.name for trial in trials}) == len(trials)
+
+
+def test_a_teacher_file_is_read_from_the_spec_folder_and_kept_absolute(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Trials run far from where the sweep started (Ray's working folders, `eval` on a trial
+    # from anywhere): a relative teacher file in their config.json would not load there.
+    teachers = tmp_path / "teachers"
+    teachers.mkdir()
+    (teachers / "calm.py").write_text(
+        "from custom_behaviors.teacher import Teacher\n\n"
+        "class Calm(Teacher):\n"
+        "    name = 'calm'\n"
+        "    description = 'every episode is a 5'\n\n"
+        "    def score(self, episode):\n"
+        "        return 5.0\n"
+    )
+    sweeps = tmp_path / "sweeps"
+    sweeps.mkdir()
+    text = '[grid]\nteacher = ["../teachers/calm.py:Calm", "side_press"]\n[seeds]\nvalues = [0]\n'
+    spec_file = write_spec(sweeps, text)
+    elsewhere = tmp_path / "far" / "away"
+    elsewhere.mkdir(parents=True)
+    monkeypatch.chdir(elsewhere)  # where ../teachers/calm.py is no file
+
+    trials = load_spec(spec_file).trials()
+    assert [trial.name for trial in trials] == [
+        "teacher=calm.py_Calm-seed0",
+        "teacher=side_press-seed0",
+    ]
+    assert trials[0].settings["teacher"] == f"{(teachers / 'calm.py').resolve()}:Calm"
+    assert trials[1].settings["teacher"] == "side_press"  # a registered name is left alone
+    missing = write_spec(sweeps, text.replace("calm.py", "gone.py"), "missing.toml")
+    with pytest.raises(UserError, match="grid.teacher\\[0\\]: .*no such file .*gone.py"):
+        load_spec(missing)
 
 
 def test_an_out_folder_of_another_spec_is_refused(

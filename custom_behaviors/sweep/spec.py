@@ -9,6 +9,12 @@
 
 Everything is checked here, before Ray starts or OUT is made: a typo found after an hour of
 trials costs an hour. Errors name the spec key (`grid.label_mode[1]`) and what was expected.
+
+A teacher, task or robot given as a file, `path/to/file.py:Class`, is read relative to the spec
+file's folder (as paths in a config file are) and kept absolute: every trial's config.json then
+names the file wherever `eval`, `view`, `train --resume` or `sweep-report` run, not only in the
+folder the sweep was started from. Setting names (trial folders, report rows) use the file's
+name and class only, so they do not depend on where the checkout lives.
 """
 
 from __future__ import annotations
@@ -76,7 +82,29 @@ def setting_name(point: dict[str, Any]) -> str:
     return ",".join(f"{key}={_slug(value)}" for key, value in point.items())
 
 
+def _file_spec(value: Any) -> tuple[Path, str] | None:
+    """(file, attribute) of a `path/file.py:Class` plugin spec (the registry's rule for a file
+    spec, `custom_behaviors.registry.load`); None for a name or `package.module:Class`."""
+    if not isinstance(value, str) or ":" not in value:
+        return None
+    location, _, attr = value.rpartition(":")
+    if location.endswith(".py") or "/" in location or "\\" in location:
+        return Path(location).expanduser(), attr
+    return None
+
+
+def _absolute(value: Any, root: Path) -> Any:
+    """A file plugin spec with its file made absolute (a relative one read from `root`)."""
+    found = _file_spec(value)
+    if found is None or found[0].is_absolute():
+        return value
+    return f"{(root / found[0]).resolve()}:{found[1]}"
+
+
 def _slug(value: Any) -> str:
+    found = _file_spec(value)
+    if found is not None:  # the file's name, not its folders: machine-independent names
+        value = f"{found[0].name}:{found[1]}"
     text = str(value) or "none"  # teacher_noise = "": a teacher without imperfections
     return text.replace("/", "_").replace(":", "_").replace(" ", "_")
 
@@ -91,12 +119,14 @@ def load_spec(path: Path) -> SweepSpec:
     except tomllib.TOMLDecodeError as error:
         raise UserError(f"sweep spec {str(path)!r} is not valid TOML: {error}") from None
     try:
-        return parse_spec(raw)
+        return parse_spec(raw, root=Path(path).parent)
     except UserError as error:
         raise UserError(f"sweep spec {str(path)!r}: {error}") from None
 
 
-def parse_spec(raw: dict[str, Any]) -> SweepSpec:
+def parse_spec(raw: dict[str, Any], root: Path | None = None) -> SweepSpec:
+    """The checked spec of a parsed TOML table; file plugin specs made absolute, a relative one
+    read from `root` (the spec file's folder; default: the current folder)."""
     unknown = [key for key in raw if key not in SECTIONS]
     if unknown:
         raise UserError(f"unknown section [{unknown[0]}]; expected [base], [grid] and [seeds]")
@@ -114,6 +144,12 @@ def parse_spec(raw: dict[str, Any]) -> SweepSpec:
         key: _checked_list(f"grid.{key}", key, values) for key, values in sections["grid"].items()
     }
     seeds = _seeds(raw.get("seeds"))
+    folder = Path.cwd() if root is None else Path(root)
+    for key in PLUGINS:
+        if key in base:
+            base[key] = _absolute(base[key], folder)
+        if key in grid:
+            grid[key] = [_absolute(value, folder) for value in grid[key]]
     spec = SweepSpec(base, grid, seeds)
     _check_configs(spec)
     return spec
