@@ -126,7 +126,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     commands = parser.add_subparsers(dest="command", required=True)
 
-    train = commands.add_parser("train", help="train a policy and a reward from a teacher's scores")
+    train = commands.add_parser(
+        "train", help="train a policy and a reward from a teacher's scores or preferences"
+    )
     add_train_settings(train)
     train.add_argument(
         "--run-dir", type=Path, help="where the run is written (default: runs/TEACHER-seedN)"

@@ -96,9 +96,13 @@ class TrainConfig:
     warmup_steps: int = _setting(1_000, "random-action env steps before the agent learns")
     # Two-stage scoring schedule (paper, section 4.3): frequent small rounds while the agent is
     # poor, sparse larger rounds once it reaches a quarter of the best score.
-    stage1_scores: int = _setting(5, "stage 1: trajectories scored per round")
+    stage1_scores: int = _setting(
+        5, "stage 1: trajectories scored (preferences: queries asked) per round"
+    )
     stage1_every: int = _setting(10, "stage 1: episodes between scoring rounds")
-    stage2_scores: int = _setting(10, "stage 2: trajectories scored per round")
+    stage2_scores: int = _setting(
+        10, "stage 2: trajectories scored (preferences: queries asked) per round"
+    )
     stage2_every: int = _setting(100, "stage 2: episodes between scoring rounds")
     stage2_switch: float = _setting(
         2.5, "switch to stage 2 once a round's mean teacher score reaches this (0-10)"

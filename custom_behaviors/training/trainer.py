@@ -82,6 +82,11 @@ class Trainer:
         # Called with each evaluation's metrics as it is logged (a sweep reports them to Tune).
         self.evaluation_listeners: list[Callable[[dict[str, Any]], None]] = []
 
+    @property
+    def buffer(self) -> Any:
+        """Where the run's feedback is kept: the loop's scoring or preference buffer."""
+        return self.loop.buffer
+
     def _step_reward(self) -> StepReward:
         if self.config.reward == "learned":
             return self.learned
@@ -228,6 +233,8 @@ class Trainer:
                 "episodes": self.loop.episode_index,
                 "feedback": f"{self.loop.feedback_used} {self.loop.feedback_kind}",
             }
+            if self.loop.pretraining:
+                postfix["phase"] = "pre-training"  # PEBBLE's: no feedback asked yet
             if self.last_eval:
                 postfix["style"] = f"{self.last_eval['style_success']:.0%}"
                 postfix["score"] = f"{self.last_eval['teacher_score']:.1f}"
