@@ -178,3 +178,48 @@ def test_resume_after_sigkill_keeps_every_answer(tmp_path: Path) -> None:
     assert len({e[1] for e in final}) == len(final)  # no query was answered twice
     state = json.loads((run_dir / "checkpoint" / "state.json").read_text())
     assert state["env_steps"] == 1000 and state["loop"]["pretraining"] is False
+
+
+FRAGILE = """
+from custom_behaviors.teacher import Teacher
+
+CALLS = []
+
+
+class Fragile(Teacher):
+    name = "fragile"
+    description = "its prefer() breaks at the third query"
+
+    def score(self, episode):
+        return 5.0
+
+    def prefer(self, a, b):
+        CALLS.append(1)
+        if BROKEN and len(CALLS) == 3:
+            raise ZeroDivisionError("division by zero in my teacher")
+        return 1.0
+"""
+
+
+@pytest.mark.slow
+def test_a_teacher_whose_prefer_raises_keeps_its_answers_and_resumes_once_fixed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    plugin = tmp_path / "fragile.py"
+    plugin.write_text("BROKEN = True\n" + FRAGILE)
+    run_dir = tmp_path / "run"
+    args = [*TINY, "--feedback", "preferences", "--pretrain-steps", "0", "--threads", "1"]
+    # rounds of 2 every 2 episodes: at 200 steps, then at 400, where the third query raises
+    for flag, value in (("--total-steps", "600"), ("--warmup-steps", "200")):
+        args[args.index(flag) + 1] = value
+    args += ["--stage1-every", "2", "--stage1-scores", "2", "--reward-updates", "2"]
+    assert main(["train", "--teacher", f"{plugin}:Fragile", "--run-dir", str(run_dir), *args]) == 2
+    err = capsys.readouterr().err
+    assert "teacher 'fragile' raised while answering a preference query" in err
+    assert "ZeroDivisionError" in err and "Traceback" not in err and "--resume" in err
+    assert [e[3] for e in _events(run_dir / "scores.sqlite")] == [1.0, 1.0]
+    assert (run_dir / "checkpoint" / "state.json").is_file()
+    plugin.write_text("BROKEN = False\n" + FRAGILE)
+    assert main(["train", "--resume", str(run_dir), "--quiet"]) == 0
+    answers = [e[3] for e in _events(run_dir / "scores.sqlite")]
+    assert answers[:2] == [1.0, 1.0] and len(answers) > 2
