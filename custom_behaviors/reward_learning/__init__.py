@@ -7,4 +7,9 @@
 - `reward_model`: r_theta, its update and its per-step predictions;
 - `ranking`: Kendall tau, how well one list of returns ranks like another;
 - `synthetic_scores`: a known-reward problem for tests and benchmarks.
+
+The PEBBLE baseline (`--feedback preferences`) beside it:
+- `preference_buffer`: segment-pair queries and every answer, in the scoring buffer's file;
+- `reward_ensemble`: reward nets trained by Bradley-Terry on answered segment pairs;
+- `segment_queries`: which segment pairs to ask about (ensemble disagreement, or uniform).
 """
