@@ -10,12 +10,8 @@ answer is its latest event, revisions and skips stay in its history.
 from __future__ import annotations
 
 import json
-import sqlite3
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
-from types import TracebackType
 from typing import NamedTuple
 
 import numpy as np
@@ -24,6 +20,12 @@ from custom_behaviors.errors import UserError
 from custom_behaviors.preferences import validate_preference
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.reward_learning.scoring_records import as_steps, decode
+from custom_behaviors.reward_learning.sqlite_file import (
+    SqliteFile,
+    connect,
+    run_script,
+    set_pragmas,
+)
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS preference_queries (
@@ -92,34 +94,20 @@ class PreferenceSet(NamedTuple):
         return [*self.actions_a, *self.actions_b]
 
 
-class PreferenceBuffer:
+class PreferenceBuffer(SqliteFile):
     """Preference queries in the scoring buffer's file (made or checked by ScoringBuffer)."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         ScoringBuffer(self.path).close()  # creates the file, or refuses one that is not ours
-        self._conn = sqlite3.connect(self.path, isolation_level=None)
+        self._conn = connect(self.path)
         try:
-            for pragma in ("journal_mode=WAL", "synchronous=FULL", "foreign_keys=ON"):
-                self._conn.execute(f"PRAGMA {pragma}")
-            self._conn.execute("PRAGMA busy_timeout=5000")
+            set_pragmas(self._conn)
             with self._transaction():
-                for statement in SCHEMA.split(";"):
-                    if statement.strip():
-                        self._conn.execute(statement)
+                run_script(self._conn, SCHEMA)
         except BaseException:
             self._conn.close()
             raise
-
-    @contextmanager
-    def _transaction(self) -> Iterator[None]:
-        self._conn.execute("BEGIN IMMEDIATE")
-        try:
-            yield
-        except BaseException:
-            self._conn.execute("ROLLBACK")
-            raise
-        self._conn.execute("COMMIT")
 
     def add_query(self, round_number: int, a: Segment, b: Segment) -> int:
         """Store one query, committed at once, unanswered; returns its id."""
@@ -229,17 +217,3 @@ class PreferenceBuffer:
             *stack,
             np.asarray([row[6] for row in rows], dtype=np.float64),
         )
-
-    def close(self) -> None:
-        self._conn.close()
-
-    def __enter__(self) -> PreferenceBuffer:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()

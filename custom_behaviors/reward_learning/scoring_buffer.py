@@ -15,10 +15,8 @@ from __future__ import annotations
 import json
 import sqlite3
 import time
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Mapping
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 import numpy as np
@@ -35,12 +33,18 @@ from custom_behaviors.reward_learning.scoring_records import (
     as_steps,
     decode,
 )
+from custom_behaviors.reward_learning.sqlite_file import (
+    SqliteFile,
+    connect,
+    run_script,
+    set_pragmas,
+)
 from custom_behaviors.teacher import validate_score
 
 __all__ = ["ScoreEvent", "ScoredSet", "ScoringBuffer", "Trajectory"]
 
 
-class ScoringBuffer:
+class ScoringBuffer(SqliteFile):
     """The scoring buffer D in one SQLite file; a new file is created, an existing one reopened.
 
     Use as a context manager, or call `close()`.
@@ -52,21 +56,15 @@ class ScoringBuffer:
             raise UserError(f"scoring buffer path {self.path} is a folder; give a file path")
         if not self.path.parent.is_dir():
             raise UserError(f"the folder of the scoring buffer {self.path} does not exist")
-        # Autocommit mode: every write below runs in an explicit transaction of its own.
-        self._conn = sqlite3.connect(self.path, isolation_level=None)
+        self._conn = connect(self.path)
         try:
             tables = {r[0] for r in self._conn.execute("SELECT name FROM sqlite_master")}
             if tables:
                 self._check_format(tables)
-            self._conn.execute("PRAGMA journal_mode=WAL")
-            self._conn.execute("PRAGMA synchronous=FULL")
-            self._conn.execute("PRAGMA foreign_keys=ON")
-            self._conn.execute("PRAGMA busy_timeout=5000")
+            set_pragmas(self._conn)
             if not tables:  # a new file, or one left empty by a run killed while creating it
                 with self._transaction():
-                    for statement in SCHEMA.split(";"):
-                        if statement.strip():
-                            self._conn.execute(statement)
+                    run_script(self._conn, SCHEMA)
                     self._conn.executemany(
                         "INSERT INTO meta VALUES (?, ?)",
                         [("format", FORMAT_NAME), ("version", str(FORMAT_VERSION))],
@@ -97,17 +95,6 @@ class ScoringBuffer:
                 f"{self.path} is a scoring buffer of format version {meta.get('version')}; "
                 f"this custom-behaviors reads version {FORMAT_VERSION}"
             )
-
-    @contextmanager
-    def _transaction(self) -> Iterator[None]:
-        # IMMEDIATE takes the write lock up front, so checks and writes see one state.
-        self._conn.execute("BEGIN IMMEDIATE")
-        try:
-            yield
-        except BaseException:
-            self._conn.execute("ROLLBACK")
-            raise
-        self._conn.execute("COMMIT")
 
     # Trajectories
 
@@ -297,20 +284,3 @@ class ScoringBuffer:
             scores=np.asarray([r[7] for r in rows], dtype=np.float64),
             teachers=[r[8] for r in rows],
         )
-
-    # Lifetime
-
-    def close(self) -> None:
-        """Close the file; every committed answer is already on disk."""
-        self._conn.close()
-
-    def __enter__(self) -> ScoringBuffer:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()
