@@ -22,7 +22,11 @@ import torch.nn.functional as F
 
 from custom_behaviors.errors import UserError
 from custom_behaviors.reward_learning.preference_buffer import PreferenceSet
-from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
+from custom_behaviors.reward_learning.reward_model import (
+    RewardModel,
+    RewardModelConfig,
+    read_reward_state,
+)
 
 FIT_ACCURACY = 0.97  # B-Pref stops a reward update once training accuracy exceeds this
 _FORMAT_NAME = "custom-behaviors reward ensemble"
@@ -175,12 +179,7 @@ class RewardEnsemble:
 def load_reward_model(path: str | Path) -> RewardModel | RewardEnsemble:
     """The reward model or ensemble saved at `path` (RUN/reward_model.pt, a checkpoint's)."""
     path = Path(path)
-    if not path.is_file():
-        raise UserError(f"no reward model file at {path}")
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as error:  # torch raises many kinds for a file that is not its own
-        raise UserError(f"{path} is not a reward model checkpoint ({error})") from None
+    state = read_reward_state(path)
     if isinstance(state, dict) and state.get("format") == _FORMAT_NAME:
         return RewardEnsemble.from_state_dict(state)
     try:

@@ -256,13 +256,18 @@ class RewardModel:
     def load(cls, path: str | Path) -> RewardModel:
         """Read a model written by `save`."""
         path = Path(path)
-        if not path.is_file():
-            raise UserError(f"no reward model file at {path}")
-        try:
-            state = torch.load(path, map_location="cpu", weights_only=True)
-        except Exception as error:  # torch raises many kinds for a file that is not its own
-            raise UserError(f"{path} is not a reward model checkpoint ({error})") from None
+        state = read_reward_state(path)
         try:
             return cls.from_state_dict(state)
         except UserError as error:
             raise UserError(f"{path}: {error}") from None
+
+
+def read_reward_state(path: Path) -> Any:
+    """The saved state at `path`, as torch stored it; UserError for a missing or foreign file."""
+    if not path.is_file():
+        raise UserError(f"no reward model file at {path}")
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:  # torch raises many kinds for a file that is not its own
+        raise UserError(f"{path} is not a reward model checkpoint ({error})") from None
