@@ -42,7 +42,8 @@ COLUMN_RADIUS = 0.022  # m from the cap's axis, 3 mm inside its rim; measured be
 # line from the start pose 25-33 mm
 RAMP = 0.01  # m: the gate's soft edges
 ZONE_FACTOR = 0.1  # a step in the keep-out zone keeps a tenth of its intent
-OFF_PATH_FACTOR = 0.3  # a press after a way in through the zone keeps 30 % of its credit
+OFF_PATH_FACTOR = 0.5  # a press after a way in through the zone keeps half its credit (at 0.3,
+# SAC on the true intent hovered just above the zone for 30k steps: the risk outweighed the press)
 REACH_SCALE = 0.20  # m: as the built-ins, so early aimless episodes already differ in score
 LATERAL_WEIGHT = 2.0  # a lateral miss counts double: over the cap first, then down
 PRESS_FULL_DEPTH = 0.008  # m: full press credit a little past the ~6 mm success depth
