@@ -8,10 +8,12 @@ episode to score, whether its video is there), waits for that episode's video as
 watching it must, reads side_press's judgement of the episode the page names, and sends it
 rounded to half points. At the end side_press judges the trained policy.
 
-    python benchmarks/human_page.py --total-steps 10000
+    python benchmarks/human_page.py --total-steps 30000
 
 prints feedback used, wall time, the render wait per round (round start to first video, and
-to all), and side_press's style success of the final policy.
+to all), and side_press's style success of the final policy. The run trains its whole
+`--total-steps`: a page's evaluations cannot ask the person, so the early stop would read task
+success, which side_press's runs reach well before its style.
 """
 
 from __future__ import annotations
@@ -60,7 +62,7 @@ def call(url: str, body: dict | None = None) -> dict:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--total-steps", type=int, default=10_000)
+    parser.add_argument("--total-steps", type=int, default=30_000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--run-dir", type=Path, default=Path("runs/human_page-seed0"))
@@ -73,7 +75,7 @@ def main() -> int:
         "--teacher", f"{Path(__file__).resolve()}:JudgedHuman",
         "--run-dir", str(args.run_dir), "--seed", str(args.seed),
         "--total-steps", str(args.total_steps), "--threads", str(args.threads),
-        "--port", "0", "--no-browser", "--quiet",
+        "--full-budget", "--port", "0", "--no-browser", "--quiet",
     ]  # fmt: skip
     started = time.perf_counter()
     process = subprocess.Popen(command)
