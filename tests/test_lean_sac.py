@@ -12,6 +12,8 @@ import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.logger import configure
 
+from custom_behaviors.training.agents import load_agent, make_agent
+from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.lean_sac import LeanSAC
 
 # fp32 throughout; the two should agree to rounding at most (they agree bitwise here).
@@ -158,3 +160,15 @@ def test_checkpoints_load_both_ways(tmp_path: Path) -> None:
     from_sb3.replay_buffer = lean.replay_buffer
     train_both(sb3, from_sb3, gradient_steps=2, seed=5)
     assert_same(sb3, from_sb3)
+
+
+def test_algorithm_sac_builds_lean_sac_and_reads_sb3_checkpoints(tmp_path: Path) -> None:
+    """`--algorithm sac` is LeanSAC; a checkpoint SB3's SAC wrote (older runs) still loads."""
+    config = TrainConfig(algorithm="sac", net_width=64, batch_size=32, buffer_size=1000)
+    env = gym.make("Pendulum-v1")
+    assert isinstance(make_agent(config, env), LeanSAC)
+    old = make(SAC)
+    old.save(tmp_path / "agent.zip")
+    loaded = load_agent(config, tmp_path / "agent.zip", env)
+    assert isinstance(loaded, LeanSAC)
+    assert_same(old, loaded)

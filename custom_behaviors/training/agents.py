@@ -7,6 +7,7 @@ unforked: the learned reward reaches it through the env wrapper and replay-buffe
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -22,9 +23,11 @@ from custom_behaviors.training.rewards import LearnedReward
 
 def algorithm_class(name: str) -> type[OffPolicyAlgorithm]:
     if name == "sac":
-        from stable_baselines3 import SAC
+        # SB3's SAC with the same update and less overhead around it (1.1-1.2x the env steps/s,
+        # benchmarks/sac_speed.py); it reads and writes SB3 SAC checkpoints.
+        from custom_behaviors.training.lean_sac import LeanSAC
 
-        return SAC
+        return LeanSAC
     if name == "td3":
         from stable_baselines3 import TD3
 
@@ -45,6 +48,11 @@ def make_agent(config: TrainConfig, env: gym.Env | object) -> OffPolicyAlgorithm
 
     gamma 0.99, tau 0.005, lr 3e-4, batch 256, hidden layers 256x256.
     """
+    return algorithm_class(config.algorithm)("MlpPolicy", env, **agent_settings(config, env))
+
+
+def agent_settings(config: TrainConfig, env: gym.Env | object) -> dict[str, Any]:
+    """The keyword arguments `make_agent` gives the algorithm (benchmarks reuse them)."""
     # Fused Adam: ~10% more env steps per second than SB3's default Adam here (measured on
     # Pendulum, 2 cores; DESIGN.md's speed facts).
     policy_kwargs = {
@@ -71,7 +79,7 @@ def make_agent(config: TrainConfig, env: gym.Env | object) -> OffPolicyAlgorithm
     if config.algorithm == "td3":
         action_dim = env.action_space.shape[0]
         kwargs["action_noise"] = NormalActionNoise(np.zeros(action_dim), 0.1 * np.ones(action_dim))
-    return algorithm_class(config.algorithm)("MlpPolicy", env, **kwargs)
+    return kwargs
 
 
 def load_agent(config: TrainConfig, path: Path, env: gym.Env | object) -> BaseAlgorithm:
