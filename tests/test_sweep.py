@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
+import tomllib
 
 from custom_behaviors.cli import main
 from custom_behaviors.errors import UserError
@@ -114,6 +115,17 @@ def test_the_benchmark_specs_are_valid(spec: Path) -> None:
     trials = load_spec(spec).trials()
     # At least 3 seeds a setting: fewer is an anecdote, not a measurement.
     assert len(trials) >= 3 and len({trial.name for trial in trials}) == len(trials)
+
+
+def test_trials_run_seed_by_seed_so_a_cut_short_sweep_compares_settings_at_equal_seeds() -> None:
+    text = TINY_BASE + '[grid]\nlabel_mode = ["adaptive", "hard"]\n[seeds]\nvalues = [3, 1]\n'
+    spec = parse_spec(tomllib.loads(text))
+    assert [trial.name for trial in spec.trials()] == [
+        "label_mode=adaptive-seed3",
+        "label_mode=hard-seed3",
+        "label_mode=adaptive-seed1",
+        "label_mode=hard-seed1",
+    ]
 
 
 def test_a_teacher_file_is_read_from_the_spec_folder_and_kept_absolute(

@@ -66,10 +66,12 @@ class SweepSpec:
         return [dict(zip(keys, values, strict=True)) for values in combinations]
 
     def trials(self) -> list[Trial]:
+        """Seed by seed, every grid point at each seed: a sweep cut short (a sitting ends, a
+        kill) leaves every setting with the same seeds done, so its table compares them."""
         trials = []
-        for point in self.points():
-            setting = setting_name(point)
-            for seed in self.seeds:
+        for seed in self.seeds:
+            for point in self.points():
+                setting = setting_name(point)
                 settings = {"threads": DEFAULT_THREADS, **self.base, **point, "seed": seed}
                 trials.append(Trial(f"{setting}-seed{seed}", setting, seed, settings))
         return trials
