@@ -1,0 +1,76 @@
+"""SAC-sized updates per second at 1 and 2 torch threads, with libgomp spinning or sleeping.
+
+    python benchmarks/thread_wait.py [--rounds 3] [--updates 300]
+
+Each measurement is a fresh Python process, because OpenMP reads OMP_WAIT_POLICY once, when
+torch loads it. One update: forward, backward and an Adam step of a 256x256 MLP (SAC's critic
+size) on a batch of 256. The settings take turns, round by round, so load from other processes
+falls on all of them alike. Printed: updates/s per round and the median, with the load average.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+
+SETTINGS = {  # name: (threads, OMP_WAIT_POLICY or None for libgomp's default)
+    "1 thread": (1, None),
+    "2 threads": (2, None),
+    "2 threads, OMP_WAIT_POLICY=PASSIVE": (2, "PASSIVE"),
+}
+
+# Run in the child: prints one number, updates per second.
+CHILD = """
+import sys, time, torch
+threads, updates = int(sys.argv[1]), int(sys.argv[2])
+torch.set_num_threads(threads)
+torch.manual_seed(0)
+net = torch.nn.Sequential(
+    torch.nn.Linear(30, 256), torch.nn.ReLU(), torch.nn.Linear(256, 256), torch.nn.ReLU(),
+    torch.nn.Linear(256, 1),
+)
+optimizer = torch.optim.Adam(net.parameters())
+batch = torch.randn(256, 30)
+def update():
+    optimizer.zero_grad()
+    net(batch).pow(2).mean().backward()
+    optimizer.step()
+for _ in range(50):  # warm-up: thread pool, allocator
+    update()
+start = time.perf_counter()
+for _ in range(updates):
+    update()
+print(updates / (time.perf_counter() - start))
+"""
+
+
+def measure(threads: int, wait_policy: str | None, updates: int) -> float:
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    if wait_policy is not None:
+        env["OMP_WAIT_POLICY"] = wait_policy
+    command = [sys.executable, "-c", CHILD, str(threads), str(updates)]
+    done = subprocess.run(command, env=env, capture_output=True, check=True, text=True)
+    return float(done.stdout)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--updates", type=int, default=300, help="timed updates per measurement")
+    args = parser.parse_args()
+    print(f"load average at start: {os.getloadavg()[0]:.2f}")
+    rates: dict[str, list[float]] = {name: [] for name in SETTINGS}
+    for _ in range(args.rounds):
+        for name, (threads, policy) in SETTINGS.items():
+            rates[name].append(measure(threads, policy, args.updates))
+    print(f"load average at end: {os.getloadavg()[0]:.2f}")
+    for name, values in rates.items():
+        each = ", ".join(f"{v:.0f}" for v in values)
+        print(f"{name:36s} median {statistics.median(values):6.0f} updates/s  ({each})")
+
+
+if __name__ == "__main__":
+    main()
