@@ -1,11 +1,12 @@
-"""SAC-sized updates per second at 1 and 2 torch threads, with libgomp spinning or sleeping.
+"""SAC-sized updates per second at 1 and 2 torch threads, with OpenMP threads spinning or not.
 
     python benchmarks/thread_wait.py [--rounds 3] [--updates 300]
 
-Each measurement is a fresh Python process, because OpenMP reads OMP_WAIT_POLICY once, when
-torch loads it. One update: forward, backward and an Adam step of a 256x256 MLP (SAC's critic
-size) on a batch of 256. The settings take turns, round by round, so load from other processes
-falls on all of them alike. Printed: updates/s per round and the median, with the load average.
+Each measurement is a fresh Python process, because OpenMP reads OMP_WAIT_POLICY and
+GOMP_SPINCOUNT (how long a waiting thread spins before it sleeps) once, when torch loads it.
+One update: forward, backward and an Adam step of a 256x256 MLP (SAC's critic size) on a batch
+of 256. The settings take turns, round by round, so load from other processes falls on all of
+them alike. Printed: updates/s per round and the median, with the load average.
 """
 
 from __future__ import annotations
@@ -16,10 +17,12 @@ import statistics
 import subprocess
 import sys
 
-SETTINGS = {  # name: (threads, OMP_WAIT_POLICY or None for libgomp's default)
-    "1 thread": (1, None),
-    "2 threads": (2, None),
-    "2 threads, OMP_WAIT_POLICY=PASSIVE": (2, "PASSIVE"),
+WAIT_VARIABLES = ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")
+SETTINGS: dict[str, tuple[int, dict[str, str]]] = {  # name: (threads, OpenMP wait variables)
+    "1 thread": (1, {}),
+    "2 threads": (2, {}),
+    "2 threads, OMP_WAIT_POLICY=PASSIVE": (2, {"OMP_WAIT_POLICY": "PASSIVE"}),
+    "2 threads, GOMP_SPINCOUNT=10000": (2, {"GOMP_SPINCOUNT": "10000"}),
 }
 
 # Run in the child: prints one number, updates per second.
@@ -47,10 +50,8 @@ print(updates / (time.perf_counter() - start))
 """
 
 
-def measure(threads: int, wait_policy: str | None, updates: int) -> float:
-    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
-    if wait_policy is not None:
-        env["OMP_WAIT_POLICY"] = wait_policy
+def measure(threads: int, wait: dict[str, str], updates: int) -> float:
+    env = {k: v for k, v in os.environ.items() if k not in WAIT_VARIABLES} | wait
     command = [sys.executable, "-c", CHILD, str(threads), str(updates)]
     done = subprocess.run(command, env=env, capture_output=True, check=True, text=True)
     return float(done.stdout)
@@ -64,12 +65,12 @@ def main() -> None:
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
     rates: dict[str, list[float]] = {name: [] for name in SETTINGS}
     for _ in range(args.rounds):
-        for name, (threads, policy) in SETTINGS.items():
-            rates[name].append(measure(threads, policy, args.updates))
+        for name, (threads, wait) in SETTINGS.items():
+            rates[name].append(measure(threads, wait, args.updates))
     print(f"load average at end: {os.getloadavg()[0]:.2f}")
     for name, values in rates.items():
         each = ", ".join(f"{v:.0f}" for v in values)
-        print(f"{name:36s} median {statistics.median(values):6.0f} updates/s  ({each})")
+        print(f"{name:34s} median {statistics.median(values):6.0f} updates/s  ({each})")
 
 
 if __name__ == "__main__":
