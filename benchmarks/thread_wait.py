@@ -1,6 +1,6 @@
 """SAC-sized updates per second at 1 and 2 torch threads, with OpenMP threads spinning or not.
 
-    python benchmarks/thread_wait.py [--rounds 3] [--updates 300]
+    python benchmarks/thread_wait.py [--rounds 3] [--updates 300] [--busy 1]
 
 Each measurement is a fresh Python process, because OpenMP reads OMP_WAIT_POLICY and
 GOMP_SPINCOUNT (how long a waiting thread spins before it sleeps) once, when torch loads it.
@@ -23,6 +23,7 @@ SETTINGS: dict[str, tuple[int, dict[str, str]]] = {  # name: (threads, OpenMP wa
     "2 threads": (2, {}),
     "2 threads, OMP_WAIT_POLICY=PASSIVE": (2, {"OMP_WAIT_POLICY": "PASSIVE"}),
     "2 threads, GOMP_SPINCOUNT=10000": (2, {"GOMP_SPINCOUNT": "10000"}),
+    "2 threads, GOMP_SPINCOUNT=1000": (2, {"GOMP_SPINCOUNT": "1000"}),
 }
 
 # Run in the child: prints one number, updates per second.
@@ -61,13 +62,24 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--updates", type=int, default=300, help="timed updates per measurement")
+    parser.add_argument(
+        "--busy",
+        type=int,
+        default=0,
+        help="also run this many busy-looping processes, as another run on the machine would",
+    )
     args = parser.parse_args()
-    print(f"load average at start: {os.getloadavg()[0]:.2f}")
-    rates: dict[str, list[float]] = {name: [] for name in SETTINGS}
-    for _ in range(args.rounds):
-        for name, (threads, wait) in SETTINGS.items():
-            rates[name].append(measure(threads, wait, args.updates))
-    print(f"load average at end: {os.getloadavg()[0]:.2f}")
+    busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(args.busy)]
+    try:
+        print(f"load average at start: {os.getloadavg()[0]:.2f}; {args.busy} busy processes")
+        rates: dict[str, list[float]] = {name: [] for name in SETTINGS}
+        for _ in range(args.rounds):
+            for name, (threads, wait) in SETTINGS.items():
+                rates[name].append(measure(threads, wait, args.updates))
+        print(f"load average at end: {os.getloadavg()[0]:.2f}")
+    finally:
+        for process in busy:
+            process.kill()
     for name, values in rates.items():
         each = ", ".join(f"{v:.0f}" for v in values)
         print(f"{name:34s} median {statistics.median(values):6.0f} updates/s  ({each})")
