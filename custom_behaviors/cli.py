@@ -42,6 +42,7 @@ def _train(args: argparse.Namespace) -> int:
     from custom_behaviors.training.preflight import check_plugins
     from custom_behaviors.training.run_directory import RunDirectory
     from custom_behaviors.training.summary import stop_line, summary_table
+    from custom_behaviors.training.thread_advice import busy_cores, busy_machine_note
     from custom_behaviors.training.trainer import Trainer
 
     settings = {
@@ -90,6 +91,9 @@ def _train(args: argparse.Namespace) -> int:
             config, RunDirectory.create(run_dir, config), show_progress=not args.quiet
         )
     print(f"run directory: {trainer.run.path}", file=sys.stderr)
+    note = busy_machine_note(trainer.config.threads, busy_cores())
+    if note is not None:
+        print(note, file=sys.stderr)
     summary = trainer.train()
     print(summary_table([summary]))
     print(stop_line(summary, trainer.config))
