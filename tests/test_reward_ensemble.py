@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 
 from custom_behaviors.reward_learning.preference_buffer import PreferenceSet
 from custom_behaviors.reward_learning.reward_ensemble import RewardEnsemble, load_reward_model
@@ -17,13 +15,7 @@ from custom_behaviors.reward_learning.segment_queries import choose_queries, sam
 SMALL = RewardModelConfig(hidden_sizes=(32, 32), batch_size=32, seed=3)
 
 
-@pytest.fixture(autouse=True)
-def one_thread() -> Iterator[None]:
-    # Nets this small run ~30x slower on 2 threads when other work holds the cores.
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _queries(rng: np.random.Generator, n: int, length: int = 5) -> PreferenceSet:

@@ -7,7 +7,6 @@ trajectory's score is its true return mapped linearly to 0-10. They train a 3 x 
 default 3 x 256 is ~8x slower on these CPUs and is timed in benchmarks/reward_speed.py).
 """
 
-from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
@@ -35,14 +34,7 @@ OBS_DIM, ACT_DIM = STATE_DIM, ACTION_DIM
 SMALL = RewardModelConfig(hidden_sizes=(64, 64, 64))
 
 
-@pytest.fixture(autouse=True)
-def one_thread() -> Iterator[None]:
-    # One thread: the figures below hold whatever the thread count, but on 2 busy cores two
-    # torch threads fight each other and the learning tests run ~10x slower.
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _scored(states: list[np.ndarray], scores: np.ndarray) -> ScoredSet:
