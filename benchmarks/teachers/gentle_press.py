@@ -34,7 +34,7 @@ from custom_behaviors.teachers._geometry import proximity
 REACH_SCALE = 0.20  # m: as the built-ins, so early aimless episodes already differ in score
 PRESS_FULL_DEPTH = 0.008  # m: full credit a little past the ~6 mm success depth
 SOFT_FORCE_N = 6.0  # full credit up to 1.5x the spring's 4 N ...
-HARD_FORCE_N = 14.0  # ... none from here, half at MAX_PEAK_FORCE_N
+HARD_FORCE_N = 14.0  # ... none from here, half at MAX_HOLD_FORCE_N
 MAX_HOLD_FORCE_N = 10.0  # satisfied: a light press's steps push under this (light press: 3.9 N)
 LIGHT_HOLD_STEPS = 30  # satisfied: at least this many pressed steps that light ...
 LIGHT_HOLD_SHARE = 0.8  # ... and this share of all pressed steps (a touch-down knock is allowed)

@@ -23,8 +23,9 @@ from custom_behaviors.training.rewards import LearnedReward
 
 def algorithm_class(name: str) -> type[OffPolicyAlgorithm]:
     if name == "sac":
-        # SB3's SAC with the same update and less overhead around it (1.1-1.2x the env steps/s,
-        # benchmarks/sac_speed.py); it reads and writes SB3 SAC checkpoints.
+        # SB3's SAC with the same update and less overhead around it (env steps/s 1.1-1.3x at
+        # one thread, 1.08x at two: benchmarks/sac_speed.py); it reads and writes SB3 SAC
+        # checkpoints.
         from custom_behaviors.training.lean_sac import LeanSAC
 
         return LeanSAC
