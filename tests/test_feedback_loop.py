@@ -102,3 +102,23 @@ def test_a_wider_pool_offers_older_unanswered_episodes_and_never_one_twice(tmp_p
         for number, p in enumerate(rounds)
         for e in p
     )
+
+
+def test_score_agreement_ranks_a_rounds_predictions_against_the_scores_given(
+    tmp_path: Path,
+) -> None:
+    loop = _loop(tmp_path, Skipper())
+    rng = np.random.default_rng(5)
+    episodes = [loop._store(index, random_wander_episode(rng)) for index in range(5)]
+    # r_theta's return of each episode, before the round's update: here, 0, 1, 2, 3, 4.
+    predicted = {id(episode.states): float(n) for n, episode in enumerate(episodes)}
+    loop._predicted_return = lambda states, actions: predicted[id(states)]
+    for episode, score in zip(episodes, [1.0, 2.5, None, 6.0, 9.0], strict=True):
+        loop.buffer.record_score(episode.trajectory_id, score, "skipper")
+    assert loop.score_agreement(episodes) == pytest.approx(1.0)  # the skip is left out
+    for episode, score in zip(episodes, [9.0, 6.0, 5.0, 2.5, 1.0], strict=True):
+        loop.buffer.revise_score(episode.trajectory_id, score, "skipper")
+    assert loop.score_agreement(episodes) == pytest.approx(-1.0)  # each latest revision counts
+    assert loop.score_agreement(episodes[:2]) is None  # too few to rank
+    loop.learned.trained = False
+    assert loop.score_agreement(episodes) is None  # nothing learned yet to predict with

@@ -166,6 +166,9 @@ class FeedbackLoop:
         }
         if fidelity is not None:
             metrics["reward_fidelity"] = fidelity
+        agreement = self.score_agreement(episodes)
+        if agreement is not None:
+            metrics["score_agreement"] = agreement
         metrics.update(self.update_reward_model())
         return metrics
 
@@ -236,6 +239,25 @@ class FeedbackLoop:
             return None
         scores = [self.fidelity_judge.score(record) for record in pool]
         return kendall_tau_b(returns, scores)
+
+    def score_agreement(self, episodes: list[RoundEpisode]) -> float | None:
+        """Kendall tau between r_theta's returns of a round's episodes, before it learns from
+        them, and the scores the teacher just gave them: reward fidelity that needs no
+        scripted judge, so it is there for a person and a noisy teacher too (then it measures
+        against their scores, noise included). None without a trained model or 3 scores; NaN
+        if either side is constant."""
+        if not self.learned.trained:
+            return None
+        pairs = []
+        for episode in episodes:
+            events = self.buffer.history(episode.trajectory_id)
+            if events and events[-1].score is not None:
+                predicted = self._predicted_return(episode.states, episode.actions)
+                pairs.append((predicted, events[-1].score))
+        if len(pairs) < 3:
+            return None
+        predicted, scores = zip(*pairs, strict=True)
+        return kendall_tau_b(predicted, scores)
 
     def update_reward_model(self) -> dict[str, float]:
         """Train r_theta on every current score; no-op with fewer than two."""
