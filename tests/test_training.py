@@ -200,7 +200,8 @@ def test_same_seed_same_run(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_resume_after_sigkill_keeps_every_score_and_continues(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    args = ["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY]
+    # One torch thread: two collapse to a third of the speed beside any other busy process.
+    args = ["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY, "--threads", "1"]
     args[args.index("--total-steps") + 1] = "4000"
     child = subprocess.Popen(
         [sys.executable, "-m", "custom_behaviors.cli", *args],
