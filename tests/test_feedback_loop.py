@@ -122,3 +122,31 @@ def test_score_agreement_ranks_a_rounds_predictions_against_the_scores_given(
     assert loop.score_agreement(episodes[:2]) is None  # too few to rank
     loop.learned.trained = False
     assert loop.score_agreement(episodes) is None  # nothing learned yet to predict with
+
+
+def test_budget_pacing_reads_the_episodes_left_from_the_step_cap(tmp_path: Path) -> None:
+    rng = np.random.default_rng(6)
+    steps = len(random_wander_episode(rng).actions)
+    config = TrainConfig(
+        stage2_pacing="budget",
+        stage2_switch=0.0,  # stage 2 from the first round on
+        total_steps=200 * steps,
+        max_feedback=55,
+        reward_updates=1,
+    )
+    obs_dim = random_wander_episode(rng).observations.shape[1]
+    loop = FeedbackLoop(
+        config,
+        load_teacher("side_press"),
+        ScoringBuffer(tmp_path / "paced.sqlite"),
+        LearnedReward(RewardModel(obs_dim, 4)),
+        np.random.default_rng(0),
+    )
+    rounds_after = [
+        episode
+        for episode in range(1, 201)
+        if loop.on_episode(random_wander_episode(rng))[1] is not None
+    ]
+    # 5 scores after episode 10; the 50 left are 5 rounds over the 190 episodes left: every 38.
+    assert rounds_after == [10, 48, 86, 124, 162, 200]
+    assert loop.scores_used == 55

@@ -76,3 +76,47 @@ def test_stage_1_ends_after_its_cap_of_scores_whatever_they_were() -> None:
 def test_no_cap_keeps_stage_1_until_the_switch() -> None:
     schedule = _schedule(budget=300)
     assert _rounds(schedule, 10, scores_given=250) == [5] and schedule.stage == 1
+
+
+def _paced(budget: int = 300) -> ScoringSchedule:
+    schedule = _schedule(budget)
+    schedule.pacing = "budget"
+    schedule.round_scored([5.0])  # into stage 2
+    return schedule
+
+
+def test_budget_pacing_spreads_the_scores_left_over_the_episodes_left() -> None:
+    schedule = _paced()
+    # 250 scores left are 25 rounds of 10 over 900 episodes: a round every 36.
+    given, rounds_at = 50, []
+    for n in range(1, 73):
+        if schedule.episode_finished(given, episodes_left=900 - n):
+            given += 10
+            rounds_at.append(n)
+        assert schedule.every == 36
+    assert rounds_at == [36, 72]
+
+
+def test_budget_pacing_stays_between_stage_1s_gap_and_stage_2s() -> None:
+    schedule = _paced()
+    schedule.episode_finished(50, episodes_left=50_000)  # a long run: the paper's 100 at most
+    assert schedule.every == 100
+    schedule.episode_finished(50, episodes_left=20)  # a short one: stage 1's 10 at least
+    assert schedule.every == 10
+    schedule.episode_finished(300, episodes_left=900)  # the budget is spent: no more rounds
+    assert _rounds(schedule, 200, scores_given=300) == []
+
+
+def test_paper_pacing_ignores_the_episodes_left() -> None:
+    schedule = _schedule()
+    schedule.round_scored([5.0])
+    assert [schedule.episode_finished(0, episodes_left=900) for _ in range(100)].count(10) == 1
+    assert schedule.every == 100
+
+
+def test_budget_pacing_leaves_stage_1_alone() -> None:
+    schedule = _schedule()
+    schedule.pacing = "budget"
+    assert _rounds(schedule, 30) == [5, 5, 5]
+    schedule.episode_finished(0, episodes_left=900)
+    assert schedule.every == 10

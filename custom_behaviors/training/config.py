@@ -17,6 +17,7 @@ from custom_behaviors.training.feedback_settings import (
     check_feedback_settings,
 )
 from custom_behaviors.training.rewards import REWARD_SCALINGS
+from custom_behaviors.training.schedule import STAGE2_PACINGS
 
 ALGORITHMS = ("sac", "td3", "tqc")
 REWARDS = ("learned", "true", "sparse")
@@ -110,6 +111,12 @@ class TrainConfig:
     # Not in the paper; both off by default (measured in benchmarks/README.md, "Noisy teachers").
     stage1_max_scores: int = _setting(
         0, "end stage 1 after this many scores, whatever they were (0: only the switch ends it)"
+    )
+    stage2_pacing: str = _setting(
+        "paper",
+        "stage 2: a round every --stage2-every episodes (the paper's), or as often as spends "
+        "the scores left by the last of --total-steps (budget; never more often than stage 1)",
+        STAGE2_PACINGS,
     )
     query_pool: int = _setting(
         0,

@@ -54,6 +54,7 @@ class FeedbackLoop:
             config.stage2_switch,
             budget=config.max_feedback if config.reward == "learned" else 0,
             stage1_max_scores=config.stage1_max_scores,
+            pacing=config.stage2_pacing,
         )
         self.candidates: list[tuple[int, EpisodeRecord]] = []
         self.rounds = 0  # scoring rounds so far, resumed runs included
@@ -118,7 +119,10 @@ class FeedbackLoop:
             "learned_return": self.learned_return(record),
             "success": record.success,
         }
-        to_score = self.schedule.episode_finished(self.scores_used)
+        # Episodes are all one length (the env truncates, never ends early), so the step cap
+        # says how many are left.
+        episodes_left = max(self.config.total_steps // len(record.actions) - self.episode_index, 0)
+        to_score = self.schedule.episode_finished(self.scores_used, episodes_left)
         if to_score == 0 and not self.interrupted_round():
             return episode_metrics, None
         round_metrics = self.scoring_round(to_score)
