@@ -113,15 +113,12 @@ def test_score_agreement_ranks_a_rounds_predictions_against_the_scores_given(
     # r_theta's return of each episode, before the round's update: here, 0, 1, 2, 3, 4.
     predicted = {id(episode.states): float(n) for n, episode in enumerate(episodes)}
     loop._predicted_return = lambda states, actions: predicted[id(states)]
-    for episode, score in zip(episodes, [1.0, 2.5, None, 6.0, 9.0], strict=True):
-        loop.buffer.record_score(episode.trajectory_id, score, "skipper")
-    assert loop.score_agreement(episodes) == pytest.approx(1.0)  # the skip is left out
-    for episode, score in zip(episodes, [9.0, 6.0, 5.0, 2.5, 1.0], strict=True):
-        loop.buffer.revise_score(episode.trajectory_id, score, "skipper")
-    assert loop.score_agreement(episodes) == pytest.approx(-1.0)  # each latest revision counts
-    assert loop.score_agreement(episodes[:2]) is None  # too few to rank
+    answers = [1.0, 2.5, None, 6.0, 9.0]
+    assert loop.score_agreement(episodes, answers) == pytest.approx(1.0)  # the skip left out
+    assert loop.score_agreement(episodes, [9.0, 6.0, 5.0, 2.5, 1.0]) == pytest.approx(-1.0)
+    assert loop.score_agreement(episodes[:3], answers[:3]) is None  # 2 scores: too few to rank
     loop.learned.trained = False
-    assert loop.score_agreement(episodes) is None  # nothing learned yet to predict with
+    assert loop.score_agreement(episodes, answers) is None  # nothing learned yet to predict with
 
 
 def test_budget_pacing_reads_the_episodes_left_from_the_step_cap(tmp_path: Path) -> None:

@@ -21,7 +21,7 @@ from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.teacher import RoundEpisode, ScoringRound, Teacher, TeacherFailed
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.rewards import LearnedReward, intent_source
-from custom_behaviors.training.schedule import ScoringSchedule
+from custom_behaviors.training.schedule import ScoringSchedule, episodes_left
 
 
 class FeedbackLoop:
@@ -119,10 +119,8 @@ class FeedbackLoop:
             "learned_return": self.learned_return(record),
             "success": record.success,
         }
-        # Episodes are all one length (the env truncates, never ends early), so the step cap
-        # says how many are left.
-        episodes_left = max(self.config.total_steps // len(record.actions) - self.episode_index, 0)
-        to_score = self.schedule.episode_finished(self.scores_used, episodes_left)
+        left = episodes_left(self.config.total_steps, self.episode_index, len(record.actions))
+        to_score = self.schedule.episode_finished(self.scores_used, left)
         if to_score == 0 and not self.interrupted_round():
             return episode_metrics, None
         round_metrics = self.scoring_round(to_score)
@@ -155,7 +153,8 @@ class FeedbackLoop:
         picks = select_queries(returns, k, self.rng, method=method) if pool else []
         episodes = [*self.interrupted_round(), *(self._store(*pool[int(p)]) for p in picks)]
         self._interrupted = []
-        given = self.ask(episodes)
+        answers = self.ask(episodes)
+        given = [score for score in answers if score is not None]
         if not self.config.query_pool:
             self.candidates = []  # the paper's pool: only the episodes since the last round
         self.schedule.round_scored(given)
@@ -170,7 +169,7 @@ class FeedbackLoop:
         }
         if fidelity is not None:
             metrics["reward_fidelity"] = fidelity
-        agreement = self.score_agreement(episodes)
+        agreement = self.score_agreement(episodes, answers)
         if agreement is not None:
             metrics["score_agreement"] = agreement
         metrics.update(self.update_reward_model())
@@ -203,9 +202,9 @@ class FeedbackLoop:
                     )
         return self._interrupted
 
-    def ask(self, episodes: list[RoundEpisode]) -> list[float]:
-        """The teacher's answers to one round, committed as given; returns the scores (skips and
-        episodes left unanswered left out), each its latest revision, in the round's order."""
+    def ask(self, episodes: list[RoundEpisode]) -> list[float | None]:
+        """The teacher's answers to one round, committed as given; returns each episode's latest
+        score, in the round's order (None: skipped or left unanswered)."""
         self.rounds += 1
         scoring = ScoringRound(
             number=self.rounds,
@@ -223,8 +222,8 @@ class FeedbackLoop:
                 f"{self.buffer.path}); fix the teacher, then "
                 f"`custom-behaviors train --resume {self.buffer.path.parent}`"
             ) from failure.__cause__
-        answers = [self.buffer.history(episode.trajectory_id) for episode in episodes]
-        return [events[-1].score for events in answers if events and events[-1].score is not None]
+        histories = [self.buffer.history(episode.trajectory_id) for episode in episodes]
+        return [events[-1].score if events else None for events in histories]
 
     def _commit_answer(self, episode: RoundEpisode, score: float | None) -> None:
         # The buffer validates the score (the one place that does) and commits it at once.
@@ -244,20 +243,21 @@ class FeedbackLoop:
         scores = [self.fidelity_judge.score(record) for record in pool]
         return kendall_tau_b(returns, scores)
 
-    def score_agreement(self, episodes: list[RoundEpisode]) -> float | None:
+    def score_agreement(
+        self, episodes: list[RoundEpisode], answers: list[float | None]
+    ) -> float | None:
         """Kendall tau between r_theta's returns of a round's episodes, before it learns from
-        them, and the scores the teacher just gave them: reward fidelity that needs no
-        scripted judge, so it is there for a person and a noisy teacher too (then it measures
-        against their scores, noise included). None without a trained model or 3 scores; NaN
-        if either side is constant."""
+        them, and the scores the teacher just gave them (`answers`, None for a skip): reward
+        fidelity that needs no scripted judge, so it is there for a person and a noisy teacher
+        too (then it measures against their scores, noise included). None without a trained
+        model or 3 scores; NaN if either side is constant."""
         if not self.learned.trained:
             return None
-        pairs = []
-        for episode in episodes:
-            events = self.buffer.history(episode.trajectory_id)
-            if events and events[-1].score is not None:
-                predicted = self._predicted_return(episode.states, episode.actions)
-                pairs.append((predicted, events[-1].score))
+        pairs = [
+            (self._predicted_return(episode.states, episode.actions), score)
+            for episode, score in zip(episodes, answers, strict=True)
+            if score is not None
+        ]
         if len(pairs) < 3:
             return None
         predicted, scores = zip(*pairs, strict=True)

@@ -23,7 +23,7 @@ from custom_behaviors.reward_learning.segment_queries import choose_queries
 from custom_behaviors.teacher import Teacher, TeacherFailed
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.rewards import LearnedReward, intent_source
-from custom_behaviors.training.schedule import ScoringSchedule
+from custom_behaviors.training.schedule import ScoringSchedule, episodes_left
 
 EPISODE_POOL = 100  # B-Pref keeps its last 100 episodes to draw segments from (max_size=100)
 
@@ -52,6 +52,7 @@ class PreferenceLoop:
             stage2_switch=float("inf"),  # no scores to read: see the module docstring
             budget=config.max_feedback,
             stage1_max_scores=config.stage1_max_scores,
+            pacing=config.stage2_pacing,  # stage 2 comes only by `stage1_max_scores` here
         )
         self.candidates: list[tuple[int, EpisodeRecord]] = []
         self.rounds = 0
@@ -105,7 +106,8 @@ class PreferenceLoop:
         metrics["success"] = record.success
         if self.pretraining:
             return metrics, None
-        k = self.schedule.episode_finished(self.feedback_used)
+        left = episodes_left(self.config.total_steps, self.episode_index, len(record.actions))
+        k = self.schedule.episode_finished(self.feedback_used, left)
         if self.round_due:
             self.round_due, self.schedule.episodes_since_round = False, 0
             k = min(self.config.stage1_scores, self.config.max_feedback - self.feedback_used)

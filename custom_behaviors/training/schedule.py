@@ -26,6 +26,12 @@ from typing import Any
 STAGE2_PACINGS = ("paper", "budget")
 
 
+def episodes_left(total_steps: int, episodes_done: int, episode_steps: int) -> int:
+    """Episodes a run has still to go: they are all one length (the env truncates, never ends
+    early), so the step cap says how many."""
+    return max(total_steps // episode_steps - episodes_done, 0)
+
+
 @dataclass
 class ScoringSchedule:
     stage1_scores: int
