@@ -177,6 +177,26 @@ def test_an_out_folder_of_another_spec_is_refused(
     assert (out / SWEEP_FILE).read_text() == held
 
 
+def test_trials_run_under_other_defaults_are_not_resumed_by_the_same_spec(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], no_ray_start: None
+) -> None:
+    out = tmp_path / "out"
+    path = write_spec(tmp_path, GOOD, "spec.toml")
+    spec = load_spec(path)
+    write_sweep(out, spec, path)
+    trial = spec.trials()[0]
+    # The trial's run as a session before a default changed wrote it: the paper's switch.
+    old = TrainConfig.from_settings({**trial.settings, "stage2_switch": 2.5, "threads": 2})
+    RunDirectory.create(out / "trials" / trial.name, old)
+    held = sorted(str(p) for p in out.rglob("*"))
+    assert main(["sweep", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"trial {trial.name} was run with other settings" in err
+    assert "stage2_switch 2.5 there, 5.0 now" in err
+    assert "threads" not in err  # what a resume may change is not a different setting
+    assert sorted(str(p) for p in out.rglob("*")) == held
+
+
 def test_without_ray_the_sweep_says_how_to_install_it(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:

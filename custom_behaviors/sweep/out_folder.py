@@ -17,10 +17,15 @@ from typing import Any
 
 from custom_behaviors.errors import UserError
 from custom_behaviors.sweep.spec import SweepSpec, Trial
+from custom_behaviors.sweep.trial import trial_path
 from custom_behaviors.training import run_directory as layout
-from custom_behaviors.training.config import renamed
+from custom_behaviors.training.config import TrainConfig, renamed
+from custom_behaviors.training.run_directory import RunDirectory
 
 SWEEP_FILE = "sweep.json"
+# Settings a trial's run may carry other than its spec gave: the threads it was resumed with,
+# and a step budget extended by `train --resume --total-steps`.
+RUN_TIME_SETTINGS = ("threads", "total_steps")
 
 
 def check_out(out: Path, spec: SweepSpec, source: Path) -> None:
@@ -48,6 +53,30 @@ def check_out(out: Path, spec: SweepSpec, source: Path) -> None:
             f"{source} would mix its trials with those; give another --out, or the spec it was "
             f"started with (saved in {out / SWEEP_FILE})"
         )
+    _check_trials_resolve_alike(out, spec)
+
+
+def _check_trials_resolve_alike(out: Path, spec: SweepSpec) -> None:
+    """Refuse resuming trials whose runs were made under other defaults: the same spec text
+    resolves to other settings once a default changes, and the sweep would mix the two."""
+    for trial in spec.trials():
+        path = trial_path(out, trial.name)
+        if not (path / layout.CONFIG).is_file():
+            continue
+        held = RunDirectory(path).config().to_dict()
+        given = TrainConfig.from_settings(trial.settings).to_dict()
+        changed = [
+            f"{key} {held.get(key)!r} there, {given.get(key)!r} now"
+            for key in sorted(set(held) | set(given))
+            if key not in RUN_TIME_SETTINGS and held.get(key) != given.get(key)
+        ]
+        if changed:
+            raise UserError(
+                f"--out {out}: trial {trial.name} was run with other settings than this spec "
+                f"gives today ({'; '.join(changed)}): a default changed since, and resuming "
+                "would mix runs of two settings. Give another --out; the trials here stay as "
+                "they are"
+            )
 
 
 def write_sweep(out: Path, spec: SweepSpec, source: Path) -> None:

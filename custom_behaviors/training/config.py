@@ -14,6 +14,8 @@ from custom_behaviors.training.feedback_settings import (
     FEEDBACKS,
     PEBBLE_PRETRAIN_STEPS,
     PREFERENCE_SELECTIONS,
+    SCORES_STAGE1_MAX,
+    SCORES_STAGE2_SWITCH,
     check_feedback_settings,
 )
 from custom_behaviors.training.rewards import REWARD_SCALINGS
@@ -96,7 +98,7 @@ class TrainConfig:
     algorithm: str = _setting("sac", "off-policy algorithm (tqc needs sb3-contrib)", ALGORITHMS)
     warmup_steps: int = _setting(1_000, "random-action env steps before the agent learns")
     # Two-stage scoring schedule (paper, section 4.3): frequent small rounds while the agent is
-    # poor, sparse larger rounds once it reaches a quarter of the best score.
+    # poor, sparse larger rounds once a round's mean score reaches the switch.
     stage1_scores: int = _setting(
         5, "stage 1: trajectories scored (preferences: queries asked) per round"
     )
@@ -105,12 +107,19 @@ class TrainConfig:
         10, "stage 2: trajectories scored (preferences: queries asked) per round"
     )
     stage2_every: int = _setting(100, "stage 2: episodes between scoring rounds")
+    # Not the paper's 2.5 (a quarter): a round of reach-only episodes averages 2.5-3.5 under
+    # both built-in teachers, and switching on it left runs learning the style from 10 scores
+    # per 100 episodes (benchmarks/README.md, "The stage switch").
     stage2_switch: float = _setting(
-        2.5, "switch to stage 2 once a round's mean teacher score reaches this (0-10)"
+        SCORES_STAGE2_SWITCH,
+        "switch to stage 2 once a round's mean teacher score reaches this (0-10; the paper: 2.5)",
     )
-    # Not in the paper; both off by default (measured in benchmarks/README.md, "Noisy teachers").
+    # Not in the paper: a noisy teacher of a poor policy may never give a round that averages
+    # the switch, and stage 1 would spend the whole budget (benchmarks/README.md).
     stage1_max_scores: int = _setting(
-        0, "end stage 1 after this many scores, whatever they were (0: only the switch ends it)"
+        -1,
+        "end stage 1 after this many feedback items, whatever they were (0: only the switch "
+        f"ends it; -1: {SCORES_STAGE1_MAX} with scores, 0 with preferences)",
     )
     stage2_pacing: str = _setting(
         "paper",
@@ -198,7 +207,6 @@ class TrainConfig:
                     f"--{name.replace('_', '-')} {getattr(self, name)}: expected a positive number"
                 )
         for name in (
-            "stage1_max_scores",
             "query_pool",
             "max_feedback",
             "warmup_steps",

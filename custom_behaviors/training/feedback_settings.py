@@ -19,6 +19,11 @@ if TYPE_CHECKING:  # config.py calls this from TrainConfig.__post_init__
 FEEDBACKS = ("scores", "preferences")
 PREFERENCE_SELECTIONS = ("disagreement", "uniform")
 PEBBLE_PRETRAIN_STEPS = 9_000  # PEBBLE's button-press scripts: num_unsup_steps=9000
+# The scores loop's stage switch and stage-1 cap (benchmarks/README.md, "The stage switch").
+# The cap is the kind's: preferences have no round mean to switch on, so by default their
+# stage 1 lasts the whole budget, as in PEBBLE.
+SCORES_STAGE2_SWITCH = 5.0
+SCORES_STAGE1_MAX = 150
 # Imperfections that change a 0-10 score, and those that only an answer to a query has.
 SCORE_ONLY_IMPERFECTIONS = ("gauss", "integer")
 PREFERENCE_ONLY_IMPERFECTIONS = ("equal",)
@@ -40,9 +45,17 @@ def _flag(name: str) -> str:
 
 
 def check_feedback_settings(config: TrainConfig) -> None:
-    """Refuse settings of the other feedback kind; resolve `pretrain_steps` (-1: the kind's
-    default). Raises UserError naming the flag and its value."""
+    """Refuse settings of the other feedback kind; resolve `pretrain_steps` and
+    `stage1_max_scores` (-1: the kind's default). Raises UserError naming the flag and its
+    value."""
     preferences = config.feedback == "preferences"
+    if config.stage1_max_scores < -1:
+        raise UserError(
+            f"--stage1-max-scores {config.stage1_max_scores}: expected 0 or more "
+            f"(-1: {SCORES_STAGE1_MAX} with --feedback scores, 0 with preferences)"
+        )
+    if config.stage1_max_scores == -1:
+        config.stage1_max_scores = 0 if preferences else SCORES_STAGE1_MAX
     if config.pretrain_steps < -1:
         raise UserError(
             f"--pretrain-steps {config.pretrain_steps}: expected 0 or more "

@@ -1,20 +1,21 @@
 """The two-stage scoring schedule (paper, section 4.3), driven by the teacher's own scores.
 
 Stage 1 scores `stage1_scores` of every `stage1_every` episodes. Once a round's mean teacher
-score reaches `stage2_switch` (about a quarter of the scale) the schedule moves to stage 2,
-`stage2_scores` of every `stage2_every` episodes, for good. The budget ends all scoring. The
-switch reads only scores the teacher gave, never the env's hidden truth, so a person can
-drive it as well as a script.
+score reaches `stage2_switch` the schedule moves to stage 2, `stage2_scores` of every
+`stage2_every` episodes, for good. The budget ends all scoring. The switch reads only scores
+the teacher gave, never the env's hidden truth, so a person can drive it as well as a script.
 
-Not from the paper, both off by default:
+Not from the paper (the defaults are set in the run's config; measured in benchmarks/README.md,
+"The stage switch"):
+- the switch: the paper's is 2.5, a quarter of the scale. A round of reach-only episodes
+  averages 2.5-3.5 under both built-in teachers, and a run that switched on it learned the
+  style from 10 scores per 100 episodes. The scores loop's default is 5.0.
 - `stage1_max_scores` ends stage 1 after that many scores whatever they were. A noisy teacher
-  of a poor early policy may never give a round that averages 2.5 (its true scores span ~1
-  point, its noise ~0.9), and 5 scores every 10 episodes would then spend a 300-score budget by
-  60k env steps, leaving the rest of the run on a frozen reward.
+  of a poor early policy may never give a round that averages the switch (its true scores span
+  ~1 point, its noise ~0.9), and 5 scores every 10 episodes would then spend a 300-score budget
+  by 60k env steps, leaving the rest of the run on a frozen reward.
 - `pacing="budget"` spaces stage 2's rounds so that the scores left last to the run's last
-  episode, rather than one round per 100 episodes: a run that switched on reach-only episodes
-  (a round averaging 2.5 before the policy does any of the style) otherwise learns the style
-  from 10 scores per 10k env steps and leaves most of its budget unspent at the step cap.
+  episode, rather than one round per 100 episodes (off by default).
 """
 
 from __future__ import annotations
