@@ -392,3 +392,41 @@ def test_a_run_written_before_reward_scaling_keeps_training_on_raw_r_theta() -> 
     del old["reward_scaling"]
     assert TrainConfig.from_dict(old).reward_scaling == "none"
     assert TrainConfig().reward_scaling == "standardize"
+
+
+@pytest.mark.slow
+def test_the_exploration_bonus_trains_relabels_and_resumes(tmp_path: Path) -> None:
+    config = tiny_config(exploration_bonus=0.5, exploration_decay=1e-4, total_steps=1200)
+    trainer = Trainer(config, RunDirectory.create(tmp_path / "run", config), show_progress=False)
+    trainer.train()
+    rounds = RunDirectory.open(tmp_path / "run").metrics("scoring")
+    betas = [r["exploration_beta"] for r in rounds]
+    assert betas == sorted(betas, reverse=True) and betas[0] < 0.5  # it decays with env steps
+    assert all(r["exploration_bonus"] > 0 for r in rounds)
+    assert [r["env_steps"] for r in rounds][-1] <= 1200
+    buffer = trainer.agent.replay_buffer
+    states, actions = buffer.next_observations[:1200, 0], buffer.actions[:1200, 0]
+    relabelled = buffer.rewards[:1200, 0]
+    agent_reward = trainer.learned.predict_rewards(states, actions)
+    plain = (trainer.learned.model.predict_rewards(states, actions) - trainer.learned.offset) / (
+        trainer.learned.scale
+    )
+    assert np.all(agent_reward > plain)  # a spread is never negative, and here never nil
+    # The last round relabelled what the buffer held then, with beta at that step.
+    last = int(rounds[-1]["env_steps"])
+    trainer.learned.env_steps = last
+    np.testing.assert_allclose(
+        relabelled[:last], trainer.learned.predict_rewards(states, actions)[:last], rtol=1e-5
+    )
+    trainer.close()
+    resumed = Trainer.resume(RunDirectory.open(tmp_path / "run"), show_progress=False)
+    assert resumed.learned.env_steps == 1200 and resumed.learned.member_scales is not None
+    # Resuming retrains r_theta on every score (some may postdate the checkpoint) and relabels
+    # the buffer with the bonus at the resumed step, before any step is taken.
+    np.testing.assert_allclose(
+        resumed.agent.replay_buffer.rewards[:1200, 0],
+        resumed.learned.predict_rewards(states, actions),
+        rtol=1e-5,
+        atol=1e-6,
+    )
+    resumed.close()

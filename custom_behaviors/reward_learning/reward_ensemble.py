@@ -7,6 +7,9 @@ answered queries; for a query (a, b) with answer y (the probability that b is pr
 and the loss is the cross-entropy against (1 - y, y), trained in epochs until the members fit
 the answers (B-Pref's `learn_reward`). The agent's reward is the members'
 mean; their disagreement, the standard deviation of P(b > a) over members, picks the queries.
+
+With scores, an ensemble serves the exploration bonus (`training.exploration`): each member
+then trains as the score method's single r_theta does, on its own draws of scored pairs.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from custom_behaviors.reward_learning.reward_model import (
     RewardModelConfig,
     read_reward_state,
 )
+from custom_behaviors.reward_learning.scoring_records import ScoredSet
 
 FIT_ACCURACY = 0.97  # B-Pref stops a reward update once training accuracy exceeds this
 _FORMAT_NAME = "custom-behaviors reward ensemble"
@@ -58,6 +62,23 @@ class RewardEnsemble:
         return torch.from_numpy(flat.reshape(n, length, -1))
 
     def update(
+        self, answered: PreferenceSet | ScoredSet, max_epochs: int, rng: np.random.Generator
+    ) -> dict[str, float]:
+        """Train on answered queries (`max_epochs` at most) or on scored trajectories
+        (`max_epochs` is then each member's number of steps, as `RewardModel.update`)."""
+        if isinstance(answered, ScoredSet):
+            return self._update_from_scores(answered, max_epochs, rng)
+        return self._update_from_preferences(answered, max_epochs, rng)
+
+    def _update_from_scores(
+        self, scored: ScoredSet, num_steps: int, rng: np.random.Generator
+    ) -> dict[str, float]:
+        """Each member `num_steps` steps on its own pairs drawn from `scored` (one generator,
+        drawn in turn); the members' mean loss and accuracy."""
+        results = [member.update(scored, num_steps, rng) for member in self.members]
+        return {key: float(np.mean([r[key] for r in results])) for key in results[0]}
+
+    def _update_from_preferences(
         self, answered: PreferenceSet, max_epochs: int, rng: np.random.Generator
     ) -> dict[str, float]:
         """Train as B-Pref's `learn_reward` does: epochs over every answered query, each member
@@ -142,12 +163,20 @@ class RewardEnsemble:
         """(N,) standard deviation over members of P(b > a): PEBBLE's query uncertainty."""
         return self.preference_probabilities(states_a, actions_a, states_b, actions_b).std(axis=0)
 
+    def member_rewards(
+        self, states: np.ndarray, actions: np.ndarray | None = None, *, batch_size: int = 2048
+    ) -> np.ndarray:
+        """Each member's reward per transition, (size, N) float32."""
+        return np.stack(
+            [m.predict_rewards(states, actions, batch_size=batch_size) for m in self.members]
+        )
+
     def predict_rewards(
         self, states: np.ndarray, actions: np.ndarray | None = None, *, batch_size: int = 2048
     ) -> np.ndarray:
         """The members' mean reward per transition, (N,) float32."""
-        rewards = [m.predict_rewards(states, actions, batch_size=batch_size) for m in self.members]
-        return np.mean(rewards, axis=0).astype(np.float32)
+        rewards = self.member_rewards(states, actions, batch_size=batch_size)
+        return rewards.mean(axis=0).astype(np.float32)
 
     def predict_returns(
         self, states: Sequence[np.ndarray], actions: Sequence[np.ndarray] | None = None

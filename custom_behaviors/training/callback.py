@@ -26,6 +26,7 @@ class TrainingCallback(BaseCallback):
         """Returns False to end training: SB3's way for a callback to stop `learn`."""
         trainer = self.trainer
         steps = self.num_timesteps
+        trainer.learned.env_steps = steps  # the exploration bonus decays with them
         trainer.pretraining_step(steps)
         for record in trainer.wrapper.pop_finished():
             try:

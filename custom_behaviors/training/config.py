@@ -82,12 +82,25 @@ class TrainConfig:
         "preferences: env steps of unsupervised pre-training on a k-NN state-entropy reward after "
         f"the warm-up (-1: PEBBLE's {PEBBLE_PRETRAIN_STEPS} with preferences, 0 with scores)",
     )
-    ensemble_size: int = _setting(3, "preferences: reward networks in the ensemble (PEBBLE: 3)")
+    ensemble_size: int = _setting(
+        3,
+        "reward networks in the ensemble (PEBBLE: 3): preferences, or scores with "
+        "--exploration-bonus",
+    )
     preference_selection: str = _setting(
         "disagreement",
         "preferences: which segment pairs to ask about: largest disagreement of the ensemble "
         "(PEBBLE) or uniform (ablation)",
         PREFERENCE_SELECTIONS,
+    )
+    # RUNE (Liang et al., 2022): not in the paper; off until measured (benchmarks/README.md).
+    exploration_bonus: float = _setting(
+        0.0,
+        "add beta_t times the reward ensemble's disagreement to the agent's reward, beta_0 this "
+        "(RUNE's: 0.05; 0: off). With scores, r_theta becomes an ensemble of --ensemble-size",
+    )
+    exploration_decay: float = _setting(
+        1e-5, "the exploration bonus's decay per env step: beta_t = beta_0 (1 - this)^t"
     )
     reward: str = _setting(
         "learned",
@@ -222,6 +235,11 @@ class TrainConfig:
             raise UserError(
                 f"--stop-style-success {self.stop_style_success}: "
                 f"expected a fraction in 0-1 (0: never stop early)"
+            )
+        if self.exploration_bonus < 0 or not 0.0 <= self.exploration_decay < 1.0:
+            raise UserError(
+                f"--exploration-bonus {self.exploration_bonus} --exploration-decay "
+                f"{self.exploration_decay}: expected a bonus of 0 or more and a decay in [0, 1)"
             )
         if not 0.0 <= self.stage2_switch <= 10.0:
             raise UserError(f"--stage2-switch {self.stage2_switch}: expected a score in 0-10")

@@ -16,6 +16,7 @@ import numpy as np
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.reward_learning.query_selection import select_queries
 from custom_behaviors.reward_learning.ranking import kendall_tau_b
+from custom_behaviors.reward_learning.reward_ensemble import RewardEnsemble
 from custom_behaviors.reward_learning.reward_model import RewardModel
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.teacher import RoundEpisode, ScoringRound, Teacher, TeacherFailed
@@ -64,7 +65,7 @@ class FeedbackLoop:
         self.fidelity_judge = intent_source(teacher)
 
     @property
-    def model(self) -> RewardModel:
+    def model(self) -> RewardModel | RewardEnsemble:
         return self.learned.model
 
     feedback_kind = "scores"

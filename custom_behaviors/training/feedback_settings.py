@@ -67,10 +67,13 @@ def check_feedback_settings(config: TrainConfig) -> None:
         (SCORE_SETTINGS, "scores") if preferences else (PREFERENCE_SETTINGS, "preferences")
     )
     for name, default in other.items():
+        if name == "ensemble_size" and config.exploration_bonus > 0:
+            continue  # the exploration bonus needs an ensemble of scores too
         if getattr(config, name) != default:
+            also = " (or of scores with --exploration-bonus)" if name == "ensemble_size" else ""
             raise UserError(
-                f"{_flag(name)} {getattr(config, name)!r} is a setting of --feedback {theirs}; "
-                f"this run's feedback is {config.feedback}"
+                f"{_flag(name)} {getattr(config, name)!r} is a setting of --feedback {theirs}"
+                f"{also}; this run's feedback is {config.feedback}"
             )
     if not preferences and config.pretrain_steps > 0:
         raise UserError(

@@ -19,6 +19,7 @@ from custom_behaviors.reward_learning.reward_model import RewardModel
 from custom_behaviors.reward_learning.scoring_buffer import ScoredSet
 from custom_behaviors.teacher import ScriptedTeacher, Teacher
 from custom_behaviors.teacher_models import without_noise
+from custom_behaviors.training.exploration import ExplorationSchedule, MemberScales
 
 
 def intent_source(teacher: Teacher) -> ScriptedTeacher | None:
@@ -49,15 +50,29 @@ class LearnedReward:
     Smoothed labels shrink r_theta's spread several times over (their targets cap how far
     apart two returns may be), and SAC's entropy bonus weighs against the reward's scale, so
     without it the label mode would also change how greedy the agent is.
+
+    With an `exploration` schedule (an ensemble model only) the agent also gets RUNE's bonus,
+    beta_t times the members' disagreement (`training.exploration`), beta_t at `env_steps`,
+    which the training loop keeps current.
     """
 
-    def __init__(self, model: RewardModel | RewardEnsemble, scaling: str = "standardize") -> None:
+    def __init__(
+        self,
+        model: RewardModel | RewardEnsemble,
+        scaling: str = "standardize",
+        exploration: ExplorationSchedule | None = None,
+    ) -> None:
         if scaling not in REWARD_SCALINGS:
             raise UserError(f"reward scaling {scaling!r} is not one of {REWARD_SCALINGS}")
+        if exploration is not None and not isinstance(model, RewardEnsemble):
+            raise ValueError("an exploration bonus needs a reward ensemble to disagree")
         self.model = model
         self.scaling = scaling
+        self.exploration = exploration
+        self.env_steps = 0
         self.trained = False
         self.offset, self.scale = 0.0, 1.0
+        self.member_scales: MemberScales | None = None
 
     def update(
         self, scored: ScoredSet | PreferenceSet, steps: int, rng: np.random.Generator
@@ -75,30 +90,51 @@ class LearnedReward:
     def _refit_scaling(
         self, states: Sequence[np.ndarray], actions: Sequence[np.ndarray]
     ) -> dict[str, float]:
+        states_flat, actions_flat = np.concatenate(states), np.concatenate(actions)
+        metrics: dict[str, float] = {}
+        if self.exploration is not None:
+            members = self.model.member_rewards(states_flat, actions_flat)
+            self.member_scales = MemberScales.fit(members)
+            beta = self.exploration.beta(self.env_steps)
+            bonus = beta * self.member_scales.disagreement(members)
+            # What the bonus is worth on the scored steps, in the agent's reward units.
+            metrics.update(exploration_beta=beta, exploration_bonus=float(bonus.mean()))
         if self.scaling == "none":
-            return {}
-        rewards = self.model.predict_rewards(
-            np.concatenate(states), np.concatenate(actions)
-        ).astype(np.float64)
+            return metrics
+        rewards = self.model.predict_rewards(states_flat, actions_flat).astype(np.float64)
         # A floor on the std: a model that rates every step alike must not be blown up to noise.
         self.offset, self.scale = float(rewards.mean()), max(float(rewards.std()), 1e-3)
-        return {"reward_offset": self.offset, "reward_scale": self.scale}
+        return {**metrics, "reward_offset": self.offset, "reward_scale": self.scale}
 
     def predict_rewards(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """The agent's reward for N transitions, (N,) float32.
 
         A state-only model ignores the actions.
         """
-        raw = self.model.predict_rewards(states, actions)
-        return ((raw - self.offset) / self.scale).astype(np.float32)
+        if self.exploration is None or self.member_scales is None:
+            raw = self.model.predict_rewards(states, actions)
+            return ((raw - self.offset) / self.scale).astype(np.float32)
+        members = self.model.member_rewards(states, actions)
+        exploit = (members.mean(axis=0) - self.offset) / self.scale
+        bonus = self.exploration.beta(self.env_steps) * self.member_scales.disagreement(members)
+        return (exploit + bonus).astype(np.float32)
 
     def state_dict(self) -> dict[str, Any]:
         """The scaling and whether the reward is live; the weights are saved by the model itself."""
-        return {"trained": self.trained, "offset": self.offset, "scale": self.scale}
+        state: dict[str, Any] = {
+            "trained": self.trained,
+            "offset": self.offset,
+            "scale": self.scale,
+        }
+        if self.member_scales is not None:
+            state["member_scales"] = self.member_scales.to_lists()
+        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.trained = bool(state["trained"])
         self.offset, self.scale = float(state["offset"]), float(state["scale"])
+        if "member_scales" in state:
+            self.member_scales = MemberScales.from_lists(state["member_scales"])
 
     def __call__(
         self,

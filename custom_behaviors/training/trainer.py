@@ -106,6 +106,7 @@ class Trainer:
             trainer.loop.episode_index = trainer.loop.next_unused_episode(0)
         else:
             trainer._restore(checkpoint)
+        trainer.learned.env_steps = trainer.agent.num_timesteps
         if trainer.loop.update_reward_model():  # scores given after the checkpoint count too
             relabel_replay_buffer(trainer.agent.replay_buffer, trainer.learned)
         return trainer
