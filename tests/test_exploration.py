@@ -95,16 +95,28 @@ def test_the_bonus_goes_with_the_checkpoint(tmp_path) -> None:
     )
 
 
-def test_scores_get_an_ensemble_only_with_the_bonus(tmp_path) -> None:
+def test_scores_get_the_bonus_and_an_ensemble_by_default_and_preferences_do_not(
+    tmp_path,
+) -> None:
     teacher = make_teacher(TrainConfig())
-    plain, _ = make_feedback(TrainConfig(), teacher, tmp_path / "a.sqlite", STATE_DIM, ACTION_DIM)
+    default, _ = make_feedback(TrainConfig(), teacher, tmp_path / "a.sqlite", STATE_DIM, ACTION_DIM)
+    assert isinstance(default.model, RewardEnsemble) and len(default.model.members) == 3
+    assert default.exploration == ExplorationSchedule(0.5, 1e-5)
+    off = TrainConfig(exploration_bonus=0)
+    plain, _ = make_feedback(off, teacher, tmp_path / "b.sqlite", STATE_DIM, ACTION_DIM)
     assert isinstance(plain.model, RewardModel) and plain.exploration is None
     config = TrainConfig(exploration_bonus=0.1, ensemble_size=4)
-    explored, _ = make_feedback(config, teacher, tmp_path / "b.sqlite", STATE_DIM, ACTION_DIM)
-    assert isinstance(explored.model, RewardEnsemble) and len(explored.model.members) == 4
+    explored, _ = make_feedback(config, teacher, tmp_path / "c.sqlite", STATE_DIM, ACTION_DIM)
+    assert len(explored.model.members) == 4
     assert explored.exploration == ExplorationSchedule(0.1, 1e-5)
+    # PEBBLE's baseline keeps PEBBLE's reward; a reward that is not learned needs no ensemble.
+    assert TrainConfig(feedback="preferences").exploration_bonus == 0.0
+    assert TrainConfig(reward="true").exploration_bonus == 0.0
+    # A run written before the bonus existed resumes without it.
+    old = {k: v for k, v in TrainConfig().to_dict().items() if k != "exploration_bonus"}
+    assert TrainConfig.from_dict(old).exploration_bonus == 0.0
     with pytest.raises(UserError, match="--ensemble-size 4 is a setting of --feedback prefer"):
-        TrainConfig(ensemble_size=4)
+        TrainConfig(exploration_bonus=0, ensemble_size=4)
     with pytest.raises(UserError, match="--exploration-bonus -0.1"):
         TrainConfig(exploration_bonus=-0.1)
     with pytest.raises(ValueError, match="needs a reward ensemble"):

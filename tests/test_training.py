@@ -141,7 +141,11 @@ def test_a_finished_run_trains_on_when_its_budget_is_raised(
 
 @pytest.mark.slow
 def test_relabelling_and_the_wrapper_give_the_reward_models_rewards(tmp_path: Path) -> None:
-    config = tiny_config(total_steps=1000, eval_every=10_000, checkpoint_every=10_000)
+    # One r_theta, no exploration bonus: the reward is r_theta standardized, nothing more
+    # (the bonus has its own test below).
+    config = tiny_config(
+        total_steps=1000, eval_every=10_000, checkpoint_every=10_000, exploration_bonus=0
+    )
     trainer = Trainer(config, RunDirectory.create(tmp_path / "run", config), show_progress=False)
     trainer.agent.learn(total_timesteps=1000, callback=None)
     scored = trainer.buffer

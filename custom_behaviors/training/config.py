@@ -14,6 +14,7 @@ from custom_behaviors.training.feedback_settings import (
     FEEDBACKS,
     PEBBLE_PRETRAIN_STEPS,
     PREFERENCE_SELECTIONS,
+    SCORES_EXPLORATION_BONUS,
     SCORES_STAGE1_MAX,
     SCORES_STAGE2_SWITCH,
     check_feedback_settings,
@@ -93,11 +94,12 @@ class TrainConfig:
         "(PEBBLE) or uniform (ablation)",
         PREFERENCE_SELECTIONS,
     )
-    # RUNE (Liang et al., 2022): not in the paper; off until measured (benchmarks/README.md).
+    # RUNE (Liang et al., 2022): not in the paper (benchmarks/README.md, "Exploration bonus").
     exploration_bonus: float = _setting(
-        0.0,
+        -1.0,
         "add beta_t times the reward ensemble's disagreement to the agent's reward, beta_0 this "
-        "(RUNE's: 0.05; 0: off). With scores, r_theta becomes an ensemble of --ensemble-size",
+        f"(0: off; -1: {SCORES_EXPLORATION_BONUS} with scores, 0 with preferences, as PEBBLE). "
+        "With scores, r_theta becomes an ensemble of --ensemble-size",
     )
     exploration_decay: float = _setting(
         1e-5, "the exploration bonus's decay per env step: beta_t = beta_0 (1 - this)^t"
@@ -236,11 +238,6 @@ class TrainConfig:
                 f"--stop-style-success {self.stop_style_success}: "
                 f"expected a fraction in 0-1 (0: never stop early)"
             )
-        if self.exploration_bonus < 0 or not 0.0 <= self.exploration_decay < 1.0:
-            raise UserError(
-                f"--exploration-bonus {self.exploration_bonus} --exploration-decay "
-                f"{self.exploration_decay}: expected a bonus of 0 or more and a decay in [0, 1)"
-            )
         if not 0.0 <= self.stage2_switch <= 10.0:
             raise UserError(f"--stage2-switch {self.stage2_switch}: expected a score in 0-10")
         # One spelling for one chain ("0.8" and 0.8 are "gauss:0.8"), refused here if malformed.
@@ -261,7 +258,8 @@ class TrainConfig:
             raise UserError(f"unknown settings {sorted(unknown)} in the run's config")
         # Settings that came later, as the runs written before them behaved: r_theta as it is,
         # and the whole step budget.
-        return cls(**{"reward_scaling": "none", "stop_style_success": 0.0, **values})
+        old = {"reward_scaling": "none", "stop_style_success": 0.0, "exploration_bonus": 0.0}
+        return cls(**{**old, **values})
 
     @classmethod
     def from_settings(cls, settings: dict[str, Any]) -> TrainConfig:

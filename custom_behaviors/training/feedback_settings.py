@@ -24,6 +24,9 @@ PEBBLE_PRETRAIN_STEPS = 9_000  # PEBBLE's button-press scripts: num_unsup_steps=
 # stage 1 lasts the whole budget, as in PEBBLE.
 SCORES_STAGE2_SWITCH = 5.0
 SCORES_STAGE1_MAX = 150
+# The exploration bonus's beta_0 with scores (benchmarks/README.md, "Exploration bonus"); the
+# PEBBLE baseline keeps PEBBLE's reward, without it.
+SCORES_EXPLORATION_BONUS = 0.5
 # Imperfections that change a 0-10 score, and those that only an answer to a query has.
 SCORE_ONLY_IMPERFECTIONS = ("gauss", "integer")
 PREFERENCE_ONLY_IMPERFECTIONS = ("equal",)
@@ -45,9 +48,9 @@ def _flag(name: str) -> str:
 
 
 def check_feedback_settings(config: TrainConfig) -> None:
-    """Refuse settings of the other feedback kind; resolve `pretrain_steps` and
-    `stage1_max_scores` (-1: the kind's default). Raises UserError naming the flag and its
-    value."""
+    """Refuse settings of the other feedback kind; resolve `pretrain_steps`,
+    `stage1_max_scores` and `exploration_bonus` (-1: the kind's default). Raises UserError
+    naming the flag and its value."""
     preferences = config.feedback == "preferences"
     if config.stage1_max_scores < -1:
         raise UserError(
@@ -56,6 +59,16 @@ def check_feedback_settings(config: TrainConfig) -> None:
         )
     if config.stage1_max_scores == -1:
         config.stage1_max_scores = 0 if preferences else SCORES_STAGE1_MAX
+    if config.exploration_bonus == -1:
+        # A reward that is not learned has no ensemble to disagree.
+        learned_scores = not preferences and config.reward == "learned"
+        config.exploration_bonus = SCORES_EXPLORATION_BONUS if learned_scores else 0.0
+    if config.exploration_bonus < 0 or not 0.0 <= config.exploration_decay < 1.0:
+        raise UserError(
+            f"--exploration-bonus {config.exploration_bonus} --exploration-decay "
+            f"{config.exploration_decay}: expected a bonus of 0 or more (-1: "
+            f"{SCORES_EXPLORATION_BONUS} with scores, 0 with preferences) and a decay in [0, 1)"
+        )
     if config.pretrain_steps < -1:
         raise UserError(
             f"--pretrain-steps {config.pretrain_steps}: expected 0 or more "
