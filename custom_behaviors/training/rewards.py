@@ -92,8 +92,11 @@ class LearnedReward:
     ) -> dict[str, float]:
         states_flat, actions_flat = np.concatenate(states), np.concatenate(actions)
         metrics: dict[str, float] = {}
-        if self.exploration is not None:
+        if self.exploration is None:
+            rewards = self.model.predict_rewards(states_flat, actions_flat).astype(np.float64)
+        else:
             members = self.model.member_rewards(states_flat, actions_flat)
+            rewards = members.mean(axis=0, dtype=np.float64)  # each net is run once
             self.member_scales = MemberScales.fit(members)
             beta = self.exploration.beta(self.env_steps)
             bonus = beta * self.member_scales.disagreement(members)
@@ -101,7 +104,6 @@ class LearnedReward:
             metrics.update(exploration_beta=beta, exploration_bonus=float(bonus.mean()))
         if self.scaling == "none":
             return metrics
-        rewards = self.model.predict_rewards(states_flat, actions_flat).astype(np.float64)
         # A floor on the std: a model that rates every step alike must not be blown up to noise.
         self.offset, self.scale = float(rewards.mean()), max(float(rewards.std()), 1e-3)
         return {**metrics, "reward_offset": self.offset, "reward_scale": self.scale}
