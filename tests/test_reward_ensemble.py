@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -28,9 +29,10 @@ def _queries(rng: np.random.Generator, n: int, length: int = 5) -> PreferenceSet
     return PreferenceSet(np.arange(n), states_a, actions, states_b, actions, labels)
 
 
-def test_the_ensemble_learns_the_preferences_and_its_mean_is_the_reward() -> None:
+@pytest.mark.parametrize("precision", ["fp32", "bf16"])
+def test_the_ensemble_learns_the_preferences_and_its_mean_is_the_reward(precision: str) -> None:
     rng = np.random.default_rng(0)
-    ensemble = RewardEnsemble(2, 1, SMALL, size=3)
+    ensemble = RewardEnsemble(2, 1, replace(SMALL, precision=precision), size=3)
     weights = [m.net.body[0].weight.detach().clone() for m in ensemble.members]
     assert not any(bool((weights[0] == w).all()) for w in weights[1:])  # three different nets
     train, held_out = _queries(rng, 200), _queries(rng, 100)

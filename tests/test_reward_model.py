@@ -147,6 +147,8 @@ def test_bad_checkpoints_and_configs_are_refused(tmp_path: Path) -> None:
         RewardModelConfig(label_mode="fuzzy")  # type: ignore[arg-type]
     with pytest.raises(UserError, match="input"):
         RewardModelConfig(input="pixels")  # type: ignore[arg-type]
+    with pytest.raises(UserError, match="precision 'fp16'"):
+        RewardModelConfig(precision="fp16")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="at least 2"):
         one = _scored([np.zeros((5, OBS_DIM))], [3.0])
         RewardModel(OBS_DIM, ACT_DIM, SMALL).update(one, 1, np.random.default_rng(0))
@@ -155,6 +157,31 @@ def test_bad_checkpoints_and_configs_are_refused(tmp_path: Path) -> None:
 def test_learned_returns_rank_held_out_trajectories(problem: SyntheticProblem) -> None:
     # Hard labels: on clean scores they give the best ranking (see the next test).
     assert _fidelity(problem, problem.scores, "hard", steps=300) >= 0.9
+
+
+def test_bf16_training_learns_as_fp32_does_and_keeps_fp32_weights(
+    problem: SyntheticProblem,
+) -> None:
+    fidelity = {}
+    for precision in ("fp32", "bf16"):
+        config = replace(SMALL, label_mode="hard", precision=precision)
+        fidelity[precision], stats = train_and_judge(problem, problem.scores, config, 300)
+        assert np.isfinite(stats["loss"])
+    # Measured on this problem: fidelity within 0.01 of fp32's (benchmarks/reward_precision.py).
+    assert fidelity["bf16"] >= 0.9 and abs(fidelity["bf16"] - fidelity["fp32"]) < 0.03, fidelity
+    model = RewardModel(OBS_DIM, ACT_DIM, replace(SMALL, precision="bf16"))
+    model.update(_scored(problem.train[:20], problem.scores[:20]), 2, np.random.default_rng(0))
+    assert all(p.dtype == torch.float32 for p in model.net.parameters())
+    assert model.predict_rewards(problem.test[0]).dtype == np.float32
+
+
+def test_bf16_training_is_deterministic_by_seed(problem: SyntheticProblem) -> None:
+    scored = _scored(problem.train[:20], problem.scores[:20])
+    models = [RewardModel(OBS_DIM, ACT_DIM, replace(SMALL, precision="bf16")) for _ in range(2)]
+    for model in models:
+        model.update(scored, 3, np.random.default_rng(0))
+    a, b = (m.net.state_dict() for m in models)
+    assert all(torch.equal(a[k], b[k]) for k in a)
 
 
 @pytest.mark.slow

@@ -16,6 +16,7 @@ import pytest
 
 from custom_behaviors.cli import main
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
+from custom_behaviors.training import config as config_module
 from custom_behaviors.training.agents import relabel_replay_buffer
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.run_directory import RunDirectory
@@ -396,6 +397,18 @@ def test_a_run_written_before_reward_scaling_keeps_training_on_raw_r_theta() -> 
     del old["reward_scaling"]
     assert TrainConfig.from_dict(old).reward_scaling == "none"
     assert TrainConfig().reward_scaling == "standardize"
+
+
+def test_reward_precision_auto_records_what_the_cpu_runs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    for native, resolved in ((True, "bf16"), (False, "fp32")):
+        monkeypatch.setattr(config_module, "native_bf16", lambda native=native: native)
+        assert TrainConfig(reward_precision="auto").reward_precision == resolved
+    assert TrainConfig(reward_precision="bf16").reward_precision == "bf16"
+    old = TrainConfig().to_dict()
+    del old["reward_precision"]  # a run written before the setting trained in fp32
+    assert TrainConfig.from_dict(old).reward_precision == "fp32"
 
 
 @pytest.mark.slow

@@ -30,6 +30,7 @@ from custom_behaviors.reward_learning.reward_model import (
     RewardModelConfig,
     read_reward_state,
 )
+from custom_behaviors.reward_learning.reward_net import training_precision
 from custom_behaviors.reward_learning.scoring_records import ScoredSet
 
 FIT_ACCURACY = 0.97  # B-Pref stops a reward update once training accuracy exceeds this
@@ -109,10 +110,10 @@ class RewardEnsemble:
             for member in self.members:
                 order = torch.from_numpy(rng.permutation(n))
                 for batch in order.split(self.config.batch_size):
-                    logits = torch.stack(
-                        [member.net(inputs_a[batch]).sum(-1), member.net(inputs_b[batch]).sum(-1)],
-                        dim=1,
-                    )
+                    with training_precision(self.config.precision):
+                        return_a = member.net(inputs_a[batch]).float().sum(-1)
+                        return_b = member.net(inputs_b[batch]).float().sum(-1)
+                    logits = torch.stack([return_a, return_b], dim=1)
                     loss = F.cross_entropy(logits, targets[batch])
                     member.optimizer.zero_grad(set_to_none=True)
                     loss.backward()

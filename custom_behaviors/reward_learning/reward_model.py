@@ -30,6 +30,7 @@ from custom_behaviors.reward_learning.reward_net import (
     RewardNet,
     masked_returns,
     pad_steps,
+    training_precision,
 )
 from custom_behaviors.reward_learning.scoring_records import ScoredSet
 
@@ -148,7 +149,8 @@ class RewardModel:
             unique, inverse = np.unique(pairs[step], return_inverse=True)
             index = torch.from_numpy(unique)
             t_max = int(lengths[index].max())
-            returns = masked_returns(self.net, inputs[index, :t_max], mask[index, :t_max])
+            with training_precision(cfg.precision):
+                returns = masked_returns(self.net, inputs[index, :t_max], mask[index, :t_max])
             inverse_t = torch.from_numpy(inverse.reshape(-1, 2))
             logits = returns[inverse_t]  # (batch, 2): R_i, R_j
             loss = F.cross_entropy(logits, labels_t[step])

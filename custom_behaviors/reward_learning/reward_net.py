@@ -6,7 +6,8 @@ lies in [-1, 1] and a trajectory's return is the sum over its real (unpadded) st
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Literal, get_args
 
@@ -20,6 +21,8 @@ from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS, PairS
 
 RewardInput = Literal["state", "state_action"]
 REWARD_INPUTS: tuple[str, ...] = get_args(RewardInput)
+Precision = Literal["fp32", "bf16"]
+PRECISIONS: tuple[str, ...] = get_args(Precision)
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,9 @@ class RewardModelConfig:
     """Scores below this count as this in the priority, so a 0 can still be drawn."""
     entropy_candidate_factor: int = 10
     """"entropy" sampling draws this many candidate pairs per kept pair (PEBBLE: 10)."""
+    precision: Precision = "fp32"
+    """Arithmetic of the training steps' forward and backward passes: fp32, or bf16 autocast
+    (the weights, Adam and every prediction stay fp32; `training_precision`)."""
     normalize_inputs: bool = True
     """Standardise each input dimension by the scored steps' mean and std, refit per update."""
     seed: int = 0
@@ -62,6 +68,7 @@ class RewardModelConfig:
             ("input", self.input, REWARD_INPUTS),
             ("label_mode", self.label_mode, LABEL_MODES),
             ("pair_sampling", self.pair_sampling, PAIR_SAMPLINGS),
+            ("precision", self.precision, PRECISIONS),
         ):
             if value not in allowed:
                 raise UserError(f"reward model {name} {value!r} is not one of {allowed}")
@@ -101,9 +108,29 @@ class RewardNet(nn.Module):
         return self.body((inputs - self.input_mean) / self.input_std).squeeze(-1)
 
 
+def native_bf16() -> bool:
+    """Whether this CPU multiplies bfloat16 natively (AMX or avx512_bf16): only then is bf16
+    autocast faster; elsewhere it is emulated and slower than fp32."""
+    probes = ("_is_amx_tile_supported", "_is_avx512_bf16_supported")  # torch.cpu, private
+    return any(bool(getattr(torch.cpu, name, lambda: False)()) for name in probes)
+
+
+@contextlib.contextmanager
+def training_precision(precision: Precision) -> Iterator[None]:
+    """The context a training step's forward pass runs in: bf16 autocast, or nothing for fp32.
+
+    Under bf16 the matrix products run in bfloat16 (on CPUs with AMX or avx512_bf16 a ~2.7x
+    faster reward update, benchmarks/README.md "Reward model speed") while the weights, the
+    optimiser and the loss stay fp32; `masked_returns` sums in fp32.
+    """
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+        yield
+
+
 def masked_returns(net: RewardNet, inputs: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     """Returns (B,) of padded trajectories (B, T_max, in_dim); mask (B, T_max): 1 on real steps."""
-    return (net(inputs) * mask).sum(dim=-1)
+    # .float(): under bf16 autocast the per-step rewards are bf16, and a return sums 100 of them.
+    return (net(inputs).float() * mask).sum(dim=-1)
 
 
 def pad_steps(steps: Sequence[np.ndarray]) -> tuple[torch.Tensor, torch.Tensor]:

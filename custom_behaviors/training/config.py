@@ -9,6 +9,7 @@ from custom_behaviors.errors import UserError
 from custom_behaviors.reward_learning.labels import LABEL_MODES
 from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS
 from custom_behaviors.reward_learning.query_selection import QUERY_SELECTIONS
+from custom_behaviors.reward_learning.reward_net import PRECISIONS, native_bf16
 from custom_behaviors.teacher_models import parse_imperfections
 from custom_behaviors.training.feedback_settings import (
     FEEDBACKS,
@@ -162,6 +163,13 @@ class TrainConfig:
         "at each reward update, or r_theta as it is (the paper's)",
         REWARD_SCALINGS,
     )
+    reward_precision: str = _setting(
+        "fp32",
+        "arithmetic of r_theta's training steps: fp32 (the paper's), bf16 autocast (weights, "
+        "optimiser and predictions stay fp32), or auto: bf16 where the CPU multiplies it "
+        "natively (AMX, avx512_bf16), else fp32",
+        ("auto", *PRECISIONS),
+    )
     label_mode: str = _setting("adaptive", "labels from score pairs", LABEL_MODES)
     pair_sampling: str = _setting(
         "priority", "how pairs are drawn from scored trajectories", PAIR_SAMPLINGS
@@ -245,6 +253,8 @@ class TrainConfig:
         if not 0.0 < self.gamma <= 1.0 or not 0.0 < self.tau <= 1.0 or self.learning_rate <= 0:
             raise UserError("--gamma and --tau must be in (0, 1], --learning-rate > 0")
         check_feedback_settings(self)
+        if self.reward_precision == "auto":  # config.json records what ran
+            self.reward_precision = "bf16" if native_bf16() else "fp32"
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -257,8 +267,13 @@ class TrainConfig:
         if unknown:
             raise UserError(f"unknown settings {sorted(unknown)} in the run's config")
         # Settings that came later, as the runs written before them behaved: r_theta as it is,
-        # and the whole step budget.
-        old = {"reward_scaling": "none", "stop_style_success": 0.0, "exploration_bonus": 0.0}
+        # the whole step budget, no exploration bonus, fp32 reward updates.
+        old = {
+            "reward_scaling": "none",
+            "stop_style_success": 0.0,
+            "exploration_bonus": 0.0,
+            "reward_precision": "fp32",
+        }
         return cls(**{**old, **values})
 
     @classmethod

@@ -35,7 +35,9 @@ def make_feedback(
         else None
     )
     if config.feedback == "preferences":
-        model_config = RewardModelConfig(input=config.reward_input, seed=config.seed)
+        model_config = RewardModelConfig(
+            input=config.reward_input, precision=config.reward_precision, seed=config.seed
+        )
         ensemble = RewardEnsemble(obs_dim, act_dim, model_config, size=config.ensemble_size)
         learned = LearnedReward(ensemble, config.reward_scaling, exploration)
         return learned, PreferenceLoop(config, teacher, PreferenceBuffer(scores_path), learned, rng)
@@ -43,6 +45,7 @@ def make_feedback(
         input=config.reward_input,
         label_mode=config.label_mode,
         pair_sampling=config.pair_sampling,
+        precision=config.reward_precision,
         seed=config.seed,
     )
     model: RewardModel | RewardEnsemble = (
