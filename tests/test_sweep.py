@@ -265,6 +265,15 @@ def test_the_report_reads_partial_sweeps(
     assert (out / "report.txt").read_text().startswith(text.split("\n\n")[0])
     assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
+    # A lower target counts seeds at their first evaluation at or above it.
+    assert main(["sweep-report", str(out), "--cross-episodes", "3", "--target", "0.5"]) == 0
+    text = capsys.readouterr().out
+    assert "reached 50%" in text.splitlines()[0]
+    rows = {row[0]: " ".join(row[1:]) for row in table_rows(text)}
+    assert rows["label_mode=adaptive"].startswith("2 of 3 2 of 3 1000 8 (5-10) scores")
+    assert main(["sweep-report", str(out), "--target", "1.5"]) == 2
+    assert "--target 1.5: expected a fraction in (0, 1]" in capsys.readouterr().err
+
 
 def test_an_archive_keeps_what_the_report_needs_and_counts_as_finished_trials(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.sweep.report import STYLE_TARGET  # imports neither Ray nor matplotlib
 
 CROSS_EPISODES = 20  # episodes of each finished trial's final model per other teacher
 
@@ -39,14 +40,14 @@ def add_sweep_commands(subparsers: Any) -> None:
     sweep.add_argument(
         "--out", type=Path, metavar="DIR", help="the sweep's folder (default: sweeps/SPEC-NAME)"
     )
-    _add_cross_episodes(sweep)
+    _add_report_options(sweep)
     sweep.set_defaults(handler=_sweep)
 
     report = subparsers.add_parser(
         "sweep-report", help="the table and learning curves of a sweep, finished or not"
     )
     report.add_argument("dir", type=Path, metavar="DIR", help="a sweep's --out folder")
-    _add_cross_episodes(report)
+    _add_report_options(report)
     report.set_defaults(handler=_sweep_report)
 
     archive = subparsers.add_parser(
@@ -60,7 +61,15 @@ def add_sweep_commands(subparsers: Any) -> None:
     archive.set_defaults(handler=_sweep_archive)
 
 
-def _add_cross_episodes(parser: argparse.ArgumentParser) -> None:
+def _add_report_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--target",
+        type=float,
+        default=STYLE_TARGET,
+        metavar="F",
+        help="style success that counts as reaching the style, a fraction in (0, 1] "
+        f"(default: {STYLE_TARGET:g}): the report's first success per seed",
+    )
     parser.add_argument(
         "--cross-episodes",
         type=int,
@@ -75,6 +84,8 @@ def _add_cross_episodes(parser: argparse.ArgumentParser) -> None:
 def _check_counts(args: argparse.Namespace) -> None:
     if args.cross_episodes < 0:
         raise UserError(f"--cross-episodes {args.cross_episodes}: expected 0 or more")
+    if not 0.0 < args.target <= 1.0:
+        raise UserError(f"--target {args.target}: expected a fraction in (0, 1]")
     if getattr(args, "max_concurrent", None) is not None and args.max_concurrent < 1:
         raise UserError(f"--max-concurrent {args.max_concurrent}: expected a positive number")
 
@@ -92,7 +103,7 @@ def _sweep(args: argparse.Namespace) -> int:
     check_address(args.address)
     write_sweep(out, spec, args.spec)
     failed = run_sweep(spec.trials(), out, args.address, args.max_concurrent, args.cross_episodes)
-    _print_report(out, args.cross_episodes)
+    _print_report(out, args.cross_episodes, args.target)
     return 1 if failed else 0
 
 
@@ -105,7 +116,7 @@ def _sweep_report(args: argparse.Namespace) -> int:
         import matplotlib  # noqa: F401
     except ImportError:
         raise UserError('sweep-report needs matplotlib: pip install -e ".[sweep]"') from None
-    _print_report(args.dir, args.cross_episodes)
+    _print_report(args.dir, args.cross_episodes, args.target)
     return 0
 
 
@@ -117,9 +128,9 @@ def _sweep_archive(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_report(out: Path, cross_episodes: int) -> None:
+def _print_report(out: Path, cross_episodes: int, target: float) -> None:
     from custom_behaviors.sweep.report import write_report
 
-    text, report, curves = write_report(out, cross_episodes)
+    text, report, curves = write_report(out, cross_episodes, target)
     print(text)
     print(f"\nreport: {report}\ncurves: {curves}")

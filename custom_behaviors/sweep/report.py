@@ -20,7 +20,7 @@ from custom_behaviors.sweep.trial import is_finished, trial_path
 from custom_behaviors.training.run_directory import RunDirectory
 from custom_behaviors.training.summary import format_table
 
-STYLE_TARGET = 0.9  # "reached the style": at least 90% style success in an evaluation
+STYLE_TARGET = 0.9  # "reached the style" by default: at least 90% style success in an evaluation
 REPORT_FILE, CURVES_FILE = "report.txt", "curves.png"
 
 
@@ -37,8 +37,9 @@ class SettingResult:
     final: dict[str, list[float]] = field(default_factory=dict)  # teacher -> per finished seed
 
 
-def collect(out: Path, cross_episodes: int) -> list[SettingResult]:
-    """Every setting of the sweep in spec order, read from its trials' run directories."""
+def collect(out: Path, cross_episodes: int, target: float = STYLE_TARGET) -> list[SettingResult]:
+    """Every setting of the sweep in spec order, read from its trials' run directories; a
+    seed's first success is its first evaluation at >= `target` style success."""
     results: dict[str, SettingResult] = {}
     for trial in read_trials(out):
         result = results.setdefault(trial.setting, SettingResult(trial.setting))
@@ -48,7 +49,7 @@ def collect(out: Path, cross_episodes: int) -> list[SettingResult]:
         if evaluations:
             result.evaluations.append(evaluations)
             result.ended.append(is_finished(path))
-        reached = [row for row in evaluations if row["style_success"] >= STYLE_TARGET]
+        reached = [row for row in evaluations if row["style_success"] >= target]
         if reached:
             result.first_success.append(reached[0])
         if is_finished(path):
@@ -90,13 +91,13 @@ def feedback_spread(rows: Sequence[dict[str, Any]]) -> str:
     return figure if figure == "-" else f"{figure} {'/'.join(kinds)}"
 
 
-def table(results: Sequence[SettingResult]) -> str:
+def table(results: Sequence[SettingResult], target: float = STYLE_TARGET) -> str:
     teachers = installed_teachers()
     teachers += sorted({t for r in results for t in r.final} - set(teachers))
     header = (
         "setting",
         "finished",
-        f"reached {STYLE_TARGET:.0%}",
+        f"reached {target:.0%}",
         "env steps",
         "feedback used",
         "wall s",
@@ -119,14 +120,16 @@ def table(results: Sequence[SettingResult]) -> str:
     return format_table(header, rows)
 
 
-def write_report(out: Path, cross_episodes: int) -> tuple[str, Path, Path]:
+def write_report(
+    out: Path, cross_episodes: int, target: float = STYLE_TARGET
+) -> tuple[str, Path, Path]:
     """Write OUT/report.txt and OUT/curves.png; returns the table and the two paths."""
     from custom_behaviors.sweep.curves import plot_curves
 
-    results = collect(out, cross_episodes)
-    text = table(results)
+    results = collect(out, cross_episodes, target)
+    text = table(results, target)
     note = (
-        f"reached {STYLE_TARGET:.0%}: seeds with an evaluation at >= {STYLE_TARGET:.0%} style "
+        f"reached {target:.0%}: seeds with an evaluation at >= {target:.0%} style "
         "success; env steps, feedback used (scores, or answered preference queries), wall s: "
         "at the first such evaluation, median "
         "(min-max) over those seeds; final T: style success of the final model judged by "
