@@ -119,8 +119,8 @@ def native_bf16() -> bool:
 def training_precision(precision: Precision) -> Iterator[None]:
     """The context a training step's forward pass runs in: bf16 autocast, or nothing for fp32.
 
-    Under bf16 the matrix products run in bfloat16 (on CPUs with AMX or avx512_bf16 a ~2.7x
-    faster reward update, benchmarks/README.md "Reward model speed") while the weights, the
+    Under bf16 the matrix products run in bfloat16 (2.85x the update steps per second on an
+    Intel Xeon with AMX, benchmarks/README.md "Reward precision") while the weights, the
     optimiser and the loss stay fp32; `masked_returns` sums in fp32.
     """
     with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
