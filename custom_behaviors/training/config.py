@@ -165,7 +165,7 @@ class TrainConfig:
     )
     # Not in the paper: measured in benchmarks/README.md ("Reward precision").
     reward_precision: str = _setting(
-        "auto",
+        "fp32",
         "arithmetic of r_theta's training steps: fp32 (the paper's), bf16 autocast (weights, "
         "optimiser and predictions stay fp32), or auto: bf16 where the CPU multiplies it "
         "natively (AMX, avx512_bf16), else fp32",
