@@ -167,7 +167,8 @@ def test_bf16_training_learns_as_fp32_does_and_keeps_fp32_weights(
         config = replace(SMALL, label_mode="hard", precision=precision)
         fidelity[precision], stats = train_and_judge(problem, problem.scores, config, 300)
         assert np.isfinite(stats["loss"])
-    # Measured on this problem: fidelity within 0.01 of fp32's (benchmarks/reward_precision.py).
+    # benchmarks/reward_precision.py measured the paper's 3 x 256 net within 0.005 of fp32 on
+    # this problem; 0.03 leaves room for this small net's own rounding and for other CPUs.
     assert fidelity["bf16"] >= 0.9 and abs(fidelity["bf16"] - fidelity["fp32"]) < 0.03, fidelity
     model = RewardModel(OBS_DIM, ACT_DIM, replace(SMALL, precision="bf16"))
     model.update(_scored(problem.train[:20], problem.scores[:20]), 2, np.random.default_rng(0))
