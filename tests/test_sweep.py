@@ -54,7 +54,7 @@ RUN_FILES = (
     "model.zip",
     "reward_model.pt",
     "checkpoint/agent.zip",
-    "checkpoint/replay_buffer.pkl",
+    "checkpoint/replay_buffer.npz",
     "checkpoint/state.json",
 )
 

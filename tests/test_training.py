@@ -8,6 +8,7 @@ import signal
 import sqlite3
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -64,9 +65,11 @@ def tiny_config(**overrides: object) -> TrainConfig:
 
 @pytest.mark.slow
 def test_train_writes_a_complete_run_directory(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     run_dir = tmp_path / "run"
+    (tmp_path / "tmp").mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
     assert main(["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY]) == 0
     out = capsys.readouterr().out
     assert "style success" in out and "side_press" in out
@@ -78,10 +81,11 @@ def test_train_writes_a_complete_run_directory(
         "scores.sqlite",
         "metrics.jsonl",
         "checkpoint/agent.zip",
-        "checkpoint/replay_buffer.pkl",
+        "checkpoint/replay_buffer.npz",
         "checkpoint/state.json",
     ):
         assert (run_dir / name).is_file(), name
+    assert not list((tmp_path / "tmp").glob("SB3-*"))  # SB3 logged nowhere: the run has its own
     episodes = run.metrics("episode")
     assert len(episodes) == 12 and [e["episode"] for e in episodes] == list(range(12))
     assert {"learned_return", "success", "env_steps"} <= set(episodes[0])
@@ -138,6 +142,24 @@ def test_a_finished_run_trains_on_when_its_budget_is_raised(
     assert [e["env_steps"] for e in run.metrics("eval")] == [600, 1200]
     episodes = [e["episode"] for e in run.metrics("episode")]
     assert episodes == list(range(12))  # the run went on where it stopped
+
+
+@pytest.mark.slow
+def test_a_checkpoint_with_sb3s_pickled_buffer_still_resumes(tmp_path: Path) -> None:
+    config = tiny_config(total_steps=600)
+    trainer = Trainer(config, RunDirectory.create(tmp_path / "run", config), show_progress=False)
+    trainer.train()
+    checkpoint = RunDirectory.open(tmp_path / "run").latest_checkpoint()
+    # As runs written before the compact format left it: SB3's pickle, no .npz.
+    trainer.agent.save_replay_buffer(checkpoint / "replay_buffer.pkl")
+    (checkpoint / "replay_buffer.npz").unlink()
+    saved = trainer.agent.replay_buffer
+    trainer.close()
+    resumed = Trainer.resume(RunDirectory.open(tmp_path / "run"), show_progress=False)
+    buffer = resumed.agent.replay_buffer
+    assert (buffer.pos, buffer.full) == (saved.pos, saved.full) == (600, False)
+    np.testing.assert_array_equal(buffer.next_observations, saved.next_observations)
+    resumed.close()
 
 
 @pytest.mark.slow

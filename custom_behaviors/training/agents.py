@@ -13,6 +13,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
@@ -49,7 +50,15 @@ def make_agent(config: TrainConfig, env: gym.Env | object) -> OffPolicyAlgorithm
 
     gamma 0.99, tau 0.005, lr 3e-4, batch 256, hidden layers 256x256.
     """
-    return algorithm_class(config.algorithm)("MlpPolicy", env, **agent_settings(config, env))
+    agent = algorithm_class(config.algorithm)("MlpPolicy", env, **agent_settings(config, env))
+    return without_sb3_log(agent)
+
+
+def without_sb3_log(agent: BaseAlgorithm) -> BaseAlgorithm:
+    """Give the agent a logger that writes nothing. Unasked, SB3's `learn` makes an empty
+    /tmp/SB3-<time> folder for every agent; a run's own log is its metrics.jsonl."""
+    agent.set_logger(Logger(folder=None, output_formats=[]))
+    return agent
 
 
 def agent_settings(config: TrainConfig, env: gym.Env | object) -> dict[str, Any]:
@@ -85,9 +94,10 @@ def agent_settings(config: TrainConfig, env: gym.Env | object) -> dict[str, Any]
 
 def load_agent(config: TrainConfig, path: Path, env: gym.Env | object) -> BaseAlgorithm:
     try:
-        return algorithm_class(config.algorithm).load(path, env=env, device="cpu")
+        agent = algorithm_class(config.algorithm).load(path, env=env, device="cpu")
     except (OSError, ValueError, KeyError, EOFError) as error:
         raise UserError(f"the agent checkpoint {path} could not be read: {error}") from None
+    return without_sb3_log(agent)  # the logger is not part of a checkpoint
 
 
 def relabel_replay_buffer(buffer: ReplayBuffer, reward: LearnedReward) -> int:

@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Any
 
 AGENT_FILE = "agent.zip"
-REPLAY_BUFFER_FILE = "replay_buffer.pkl"
+REPLAY_BUFFER_FILE = "replay_buffer.npz"  # the filled rows only: replay_checkpoint
+PICKLED_REPLAY_BUFFER_FILE = "replay_buffer.pkl"  # SB3's whole-capacity pickle, in older runs
 REWARD_MODEL_FILE = "reward_model.pt"
 STATE_FILE = "state.json"
 STATE_FORMAT = 2  # 1: the flat keys written before components kept their own state

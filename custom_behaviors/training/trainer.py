@@ -26,6 +26,7 @@ from custom_behaviors.training.agents import load_agent, make_agent, relabel_rep
 from custom_behaviors.training.callback import TrainingCallback
 from custom_behaviors.training.checkpoint import (
     AGENT_FILE,
+    PICKLED_REPLAY_BUFFER_FILE,
     REPLAY_BUFFER_FILE,
     REWARD_MODEL_FILE,
     STATE_FILE,
@@ -36,6 +37,7 @@ from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.evaluation import TeacherMetrics, judge, run_policy
 from custom_behaviors.training.feedback_env import FeedbackEnv
 from custom_behaviors.training.feedback_setup import make_feedback
+from custom_behaviors.training.replay_checkpoint import load_replay_buffer, save_replay_buffer
 from custom_behaviors.training.rewards import (
     SparseReward,
     StepReward,
@@ -114,7 +116,10 @@ class Trainer:
     def _restore(self, checkpoint: Path) -> None:
         state = read_state(checkpoint)
         self.agent = load_agent(self.config, checkpoint / AGENT_FILE, self.vec_env)
-        self.agent.load_replay_buffer(checkpoint / REPLAY_BUFFER_FILE)
+        if (checkpoint / REPLAY_BUFFER_FILE).exists():
+            load_replay_buffer(self.agent, checkpoint / REPLAY_BUFFER_FILE)
+        else:  # a run checkpointed before the compact format
+            self.agent.load_replay_buffer(checkpoint / PICKLED_REPLAY_BUFFER_FILE)
         self.learned.model = load_reward_model(checkpoint / REWARD_MODEL_FILE)
         self.learned.load_state_dict(state.reward)
         self.loop.load_state_dict(state.loop)
@@ -130,7 +135,7 @@ class Trainer:
     def checkpoint(self, steps: int) -> None:
         folder = self.run.new_checkpoint_folder()
         self.agent.save(folder / AGENT_FILE)
-        self.agent.save_replay_buffer(folder / REPLAY_BUFFER_FILE)
+        save_replay_buffer(self.agent.replay_buffer, folder / REPLAY_BUFFER_FILE)
         self.learned.model.save(folder / REWARD_MODEL_FILE)
         state = CheckpointState(
             env_steps=steps,
