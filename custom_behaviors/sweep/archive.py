@@ -1,9 +1,9 @@
 """`custom-behaviors sweep-archive OUT DEST`: the light part of a sweep, small enough to commit.
 
-A sweep's folder is large (each trial's checkpoint holds SAC's replay buffer, ~240 MB), so it
-cannot travel with the code. What the report needs is small: the spec, and for each finished
-trial its config, its metrics and its cached cross-teacher figures. The archive is itself a
-sweep folder:
+A sweep's folder is large (each trial's checkpoint holds SAC's replay buffer, ~24 MB at 100k env
+steps, and its agent and reward model, ~8 MB, besides its recordings), so it cannot travel with
+the code. What the report needs is small: the spec, and for each finished trial its config, its
+metrics and its cached cross-teacher figures. The archive is itself a sweep folder:
 
 - `custom-behaviors sweep-report DEST` prints the same tables and curves from it;
 - copied to a new OUT, `custom-behaviors sweep SPEC --out OUT` counts its trials as finished and
