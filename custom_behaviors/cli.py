@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from dataclasses import fields
 from pathlib import Path
 
-from custom_behaviors.errors import UserError
+from custom_behaviors.errors import UserError, is_disk_full
 from custom_behaviors.human.options import add_page_flags
 from custom_behaviors.sweep.commands import add_sweep_commands
 from custom_behaviors.teacher_check_command import add_check_teacher_command
@@ -94,7 +94,17 @@ def _train(args: argparse.Namespace) -> int:
     note = busy_machine_note(trainer.config.threads, busy_cores())
     if note is not None:
         print(note, file=sys.stderr)
-    summary = trainer.train()
+    try:
+        summary = trainer.train()
+    except Exception as error:
+        if not is_disk_full(error):
+            raise
+        # The last whole checkpoint and every committed score are still on disk.
+        raise UserError(
+            f"the disk is full ({error}); free some space, then continue with "
+            f"custom-behaviors train --resume {trainer.run.path} (every score given so far is "
+            "kept, and the run goes on from its last checkpoint)"
+        ) from None
     print(summary_table([summary]))
     print(stop_line(summary, trainer.config))
     return 0

@@ -1,7 +1,8 @@
-"""Failures that lose nothing: a teacher that raises, and two processes on one run."""
+"""Failures that lose nothing: a teacher that raises, a full disk, and two processes on one run."""
 
 from __future__ import annotations
 
+import errno
 import os
 import signal
 import sqlite3
@@ -14,6 +15,7 @@ import pytest
 
 from custom_behaviors.cli import main
 from custom_behaviors.errors import UserError
+from custom_behaviors.training import trainer as trainer_module
 from custom_behaviors.training.run_lock import RunLock
 from tests.test_training import TINY
 
@@ -38,6 +40,37 @@ class Fragile(Teacher):
 def _scores(run_dir: Path) -> list[float]:
     with sqlite3.connect(run_dir / "scores.sqlite") as db:
         return [row[0] for row in db.execute("SELECT score FROM score_events ORDER BY seq")]
+
+
+@pytest.mark.slow
+def test_a_full_disk_is_a_message_keeps_the_last_checkpoint_and_resumes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    run_dir = tmp_path / "run"
+    save = trainer_module.save_replay_buffer
+    calls = []
+
+    def full_on_the_second(buffer: object, path: Path) -> None:
+        calls.append(path)
+        if len(calls) == 2:
+            path.write_bytes(b"half a buffer")
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        save(buffer, path)
+
+    monkeypatch.setattr(trainer_module, "save_replay_buffer", full_on_the_second)
+    assert main(["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY]) == 2
+    err = capsys.readouterr().err
+    assert "the disk is full" in err and "No space left on device" in err
+    assert f"custom-behaviors train --resume {run_dir}" in err and "Traceback" not in err
+    assert not (run_dir / "checkpoint.partial").exists()  # the half-written one is gone
+    state = (run_dir / "checkpoint" / "state.json").read_text()
+    assert '"env_steps": 600' in state  # the first checkpoint, whole
+    scored = _scores(run_dir)
+    assert len(scored) == 5  # the round at 1000 steps, after the last checkpoint, is kept too
+
+    monkeypatch.setattr(trainer_module, "save_replay_buffer", save)  # space freed
+    assert main(["train", "--resume", str(run_dir), "--quiet"]) == 0
+    assert _scores(run_dir)[:5] == scored
 
 
 @pytest.mark.slow

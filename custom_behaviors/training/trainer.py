@@ -5,6 +5,7 @@ All of a run goes into one run folder.
 
 from __future__ import annotations
 
+import shutil
 import time
 from collections.abc import Callable
 from dataclasses import asdict
@@ -134,10 +135,19 @@ class Trainer:
 
     def checkpoint(self, steps: int) -> None:
         folder = self.run.new_checkpoint_folder()
-        self.agent.save(folder / AGENT_FILE)
-        save_replay_buffer(self.agent.replay_buffer, folder / REPLAY_BUFFER_FILE)
-        self.learned.model.save(folder / REWARD_MODEL_FILE)
-        state = CheckpointState(
+        try:
+            self.agent.save(folder / AGENT_FILE)
+            save_replay_buffer(self.agent.replay_buffer, folder / REPLAY_BUFFER_FILE)
+            self.learned.model.save(folder / REWARD_MODEL_FILE)
+            layout.write_json(folder / STATE_FILE, self.checkpoint_state(steps).to_json())
+        except OSError:
+            # A full disk: give back what the half-written folder took; the last one stays whole.
+            shutil.rmtree(folder, ignore_errors=True)
+            raise
+        self.run.commit_checkpoint(folder)
+
+    def checkpoint_state(self, steps: int) -> CheckpointState:
+        return CheckpointState(
             env_steps=steps,
             wall_seconds=self.wall_seconds,
             evaluations=self.evaluations,
@@ -148,8 +158,6 @@ class Trainer:
             if isinstance(self.teacher, ImperfectTeacher)
             else None,
         )
-        layout.write_json(folder / STATE_FILE, state.to_json())
-        self.run.commit_checkpoint(folder)
 
     def pretraining_step(self, steps: int) -> None:
         """PEBBLE's unsupervised phase, called at every env step: SAC samples the k-NN
