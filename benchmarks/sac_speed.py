@@ -28,7 +28,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.teacher import load_teacher
-from custom_behaviors.training.agents import agent_settings
+from custom_behaviors.training.agents import agent_settings, without_sb3_log
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.feedback_env import FeedbackEnv
 from custom_behaviors.training.lean_sac import LeanSAC
@@ -105,7 +105,7 @@ def main() -> None:
     for variant in chosen:
         env = make_env(args.teacher)
         settings = {**agent_settings(config, env), **variant.settings}
-        agents[variant.name] = variant.algorithm("MlpPolicy", env, **settings)
+        agents[variant.name] = without_sb3_log(variant.algorithm("MlpPolicy", env, **settings))
     print(f"load before: {os.getloadavg()[0]:.2f}; torch threads {args.threads}")
     seconds = dict.fromkeys(agents, 0.0)
     warm = config.warmup_steps + args.block  # the first updates are not timed
