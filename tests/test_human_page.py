@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import socket
+import sqlite3
 import urllib.error
 import urllib.request
 from pathlib import Path
@@ -78,6 +79,25 @@ def test_bad_values_are_refused_with_a_message_and_store_nothing(page) -> None:
     stale = client.post("/api/score", json={"round": 1, "trajectory_id": ids[0], "score": 5})
     assert stale.status_code == 409 and "round 1 is over" in stale.json()["error"]
     assert _events(state, ids[0]) == []
+
+
+def test_a_full_disk_is_a_message_and_the_answer_can_be_sent_again(
+    page, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    client, state, ids = page
+    record = ScoringBuffer.record_score
+
+    def full(*args: object, **kwargs: object) -> None:
+        raise sqlite3.OperationalError("database or disk is full")
+
+    monkeypatch.setattr(ScoringBuffer, "record_score", full)
+    body = {"round": 2, "trajectory_id": ids[0], "score": 7.5}
+    reply = client.post("/api/score", json=body)
+    assert reply.status_code == 507
+    assert "disk is full" in reply.json()["error"] and "send it again" in reply.json()["error"]
+    monkeypatch.setattr(ScoringBuffer, "record_score", record)  # space freed
+    assert client.post("/api/score", json=body).json() == {"stored": True}
+    assert _events(state, ids[0]) == [7.5]
 
 
 def test_a_double_submit_stores_once_and_a_changed_one_only_by_revising(page) -> None:

@@ -23,7 +23,7 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.responses import FileResponse, JSONResponse, Response
 
-from custom_behaviors.errors import UserError
+from custom_behaviors.errors import UserError, is_disk_full
 from custom_behaviors.human.options import PageOptions
 from custom_behaviors.human.state import PageError, PageState
 
@@ -89,6 +89,17 @@ def make_app(state: PageState, token: str | None) -> FastAPI:
                 return JSONResponse(action(body))
             except PageError as error:
                 return refused(error)
+            except Exception as error:
+                if not is_disk_full(error):
+                    raise
+                # SQLite commits an answer or nothing: say it was not kept, so it is sent again.
+                return refused(
+                    PageError(
+                        507,
+                        f"the disk is full ({error}): this answer was not saved; "
+                        "free some space and send it again",
+                    )
+                )
 
         return answer
 
