@@ -1,5 +1,8 @@
 """Errors a user can act on. The CLI prints their message and exits non-zero, no traceback."""
 
+import errno
+import sqlite3
+
 
 class UserError(Exception):
     """Bad input from a person or a plugin: the message says what was wrong and what is right."""
@@ -7,9 +10,6 @@ class UserError(Exception):
 
 def is_disk_full(error: BaseException) -> bool:
     """A write failed for want of space or quota: the user can free some and resume."""
-    import errno
-    import sqlite3
-
     if isinstance(error, OSError):
         return error.errno in (errno.ENOSPC, errno.EDQUOT)
     # SQLite reports SQLITE_FULL as "database or disk is full".

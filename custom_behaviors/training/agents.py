@@ -19,6 +19,7 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from custom_behaviors.errors import UserError
 from custom_behaviors.training.config import TrainConfig
+from custom_behaviors.training.replay_checkpoint import filled_rows
 from custom_behaviors.training.rewards import LearnedReward
 
 
@@ -102,7 +103,7 @@ def load_agent(config: TrainConfig, path: Path, env: gym.Env | object) -> BaseAl
 
 def relabel_replay_buffer(buffer: ReplayBuffer, reward: LearnedReward) -> int:
     """Overwrite every stored reward with the learned one (PEBBLE); returns how many."""
-    count = buffer.buffer_size if buffer.full else buffer.pos
+    count = filled_rows(buffer)
     if count == 0:
         return 0
     if buffer.optimize_memory_usage:

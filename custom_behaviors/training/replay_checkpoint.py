@@ -22,6 +22,7 @@ REPLAY_ARRAYS = ("observations", "next_observations", "actions", "rewards", "don
 
 
 def filled_rows(buffer: ReplayBuffer) -> int:
+    """Transitions the buffer holds: its capacity once it has wrapped, else its write position."""
     return buffer.buffer_size if buffer.full else buffer.pos
 
 
@@ -31,16 +32,10 @@ def save_replay_buffer(buffer: ReplayBuffer, path: Path) -> None:
     rows = filled_rows(buffer)
     arrays = {name: getattr(buffer, name)[:rows] for name in REPLAY_ARRAYS}
     stats = getattr(buffer, "entropy_stats", None)  # PEBBLE's buffer: its running std
-    extra = {} if stats is None else {"entropy_stats": [stats.count, stats.mean, stats.var]}
+    if stats is not None:
+        arrays["entropy_stats"] = np.array([stats.count, stats.mean, stats.var])
     with path.open("wb") as file:  # a file object: np.savez would append .npz to a path
-        np.savez(
-            file,
-            capacity=buffer.buffer_size,
-            pos=buffer.pos,
-            full=buffer.full,
-            **arrays,
-            **{name: np.asarray(value) for name, value in extra.items()},
-        )
+        np.savez(file, capacity=buffer.buffer_size, pos=buffer.pos, full=buffer.full, **arrays)
 
 
 def load_replay_buffer(agent: OffPolicyAlgorithm, path: Path) -> None:

@@ -19,6 +19,8 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from torch import nn
 
+from custom_behaviors.training.replay_checkpoint import filled_rows
+
 KNN_K = 5  # B-Pref: compute_state_entropy(..., k=5)
 MAX_REFERENCE = 10_000  # states the neighbours are searched among: a random subset beyond this
 
@@ -70,7 +72,7 @@ class EntropyReplayBuffer(ReplayBuffer):
         samples = super()._get_samples(batch_inds, env)
         if not self.intrinsic:
             return samples
-        count = self.buffer_size if self.full else self.pos
+        count = filled_rows(self)
         rows = np.arange(count)
         if count > MAX_REFERENCE:
             rows = np.random.choice(count, MAX_REFERENCE, replace=False)  # SB3's own generator
