@@ -39,18 +39,28 @@ def add_check_teacher_command(subparsers: Any) -> None:
     parser.add_argument(
         "--seed", type=int, default=0, help="episode i of every group uses seed + i (default: 0)"
     )
+    parser.add_argument(
+        "--teacher-noise",
+        default="",
+        metavar="NOISE",
+        help="also score every episode through these imperfections (as train's --teacher-noise, "
+        "e.g. integer or gauss:0.4,integer) and show how many of the pairs the teacher orders "
+        "keep their order",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(handler=_check_teacher)
 
 
 def _check_teacher(args: argparse.Namespace) -> int:
-    from custom_behaviors import teacher_check
+    from custom_behaviors import teacher_check, teacher_noise_check
     from custom_behaviors.reference_episodes import REFERENCE_GROUPS
     from custom_behaviors.teacher import load_teacher
+    from custom_behaviors.teacher_models import make_imperfect
 
     if args.episodes < 1:
         raise UserError(f"--episodes must be at least 1, got {args.episodes}")
     teacher = load_teacher(args.spec)  # UserError (exit 2) if it cannot be loaded
+    make_imperfect(teacher, args.teacher_noise, args.seed)  # a bad spec: refused before the run
     by_group = teacher_check.run_references(
         REFERENCE_GROUPS, args.episodes, args.seed, show_progress=not args.quiet
     )
@@ -62,6 +72,18 @@ def _check_teacher(args: argparse.Namespace) -> int:
     print(teacher_check.check_table(results))
     print(f"\nrank order by median score: {teacher_check.rank_order(results)}")
     warnings = teacher_check.check_warnings(results)
+    if args.teacher_noise:
+        scored = teacher_noise_check.score_with_noise(
+            teacher, args.teacher_noise, by_group, seed=args.seed
+        )
+        rows = teacher_noise_check.order_kept(scored)
+        print(
+            f"\nunder --teacher-noise {args.teacher_noise} "
+            f"({teacher_noise_check.NOISE_DRAWS} draws per episode): the pairs the teacher "
+            f"orders, as the imperfect teacher orders them\n"
+        )
+        print(teacher_noise_check.order_table(rows))
+        warnings += teacher_noise_check.noise_warnings(rows, args.teacher_noise)
     if warnings:
         print("\nwarnings:")
         for warning in warnings:
