@@ -156,3 +156,18 @@ def test_a_killed_holder_leaves_no_stuck_lock(tmp_path: Path) -> None:
         except UserError:
             assert time.time() < deadline
             time.sleep(0.05)
+
+
+def test_a_reader_that_stops_reading_is_no_traceback() -> None:
+    """`custom-behaviors teachers | head -0`: the pipe is closed before the listing is written."""
+    command = [
+        sys.executable,
+        "-c",
+        "import sys; from custom_behaviors.cli import main; sys.exit(main(['teachers']))",
+    ]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert process.stdout is not None and process.stderr is not None
+    process.stdout.close()  # before Python has even started: every write meets a closed pipe
+    stderr = process.stderr.read().decode()
+    assert process.wait(timeout=60) == 141
+    assert "Traceback" not in stderr and "BrokenPipeError" not in stderr, stderr
