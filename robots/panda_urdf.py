@@ -41,7 +41,9 @@ def panda_urdf_text() -> str:
     return text.replace("package://", f"{share}{os.sep}")
 
 
-@functools.lru_cache(maxsize=1)
 def panda_urdf_path() -> str:
-    """A file holding `panda_urdf_text()`, for loaders that need a path (PyBullet, rerun)."""
+    """A file holding `panda_urdf_text()`, for loaders that need a path (PyBullet, rerun).
+
+    Not cached: the file lives in the temp directory, which can be cleaned (or, in tests,
+    changed) under a running process; `text_file` writes it again when it is gone."""
     return text_file("panda", panda_urdf_text())

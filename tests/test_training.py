@@ -460,12 +460,21 @@ def test_the_exploration_bonus_trains_relabels_and_resumes(tmp_path: Path) -> No
     trainer.close()
     resumed = Trainer.resume(RunDirectory.open(tmp_path / "run"), show_progress=False)
     assert resumed.learned.env_steps == 1200 and resumed.learned.member_scales is not None
-    # Resuming retrains r_theta on every score (some may postdate the checkpoint) and relabels
-    # the buffer with the bonus at the resumed step, before any step is taken.
+    # No score came after the checkpoint: r_theta and the buffer's rewards are the
+    # checkpoint's, as the unbroken run had them (tests/test_exact_resume.py).
+    np.testing.assert_array_equal(resumed.agent.replay_buffer.rewards[:1200, 0], relabelled)
+    resumed.close()
+    # A score given after the checkpoint (a kill between a round and the next checkpoint):
+    # resuming retrains r_theta on every score and relabels the buffer with the bonus at the
+    # resumed step, before any step is taken.
+    buffer = ScoringBuffer(tmp_path / "run" / "scores.sqlite")
+    late = buffer.add_trajectory(states[:100], actions[:100], episode_index=10_000)
+    buffer.record_score(late, 7.0, "side_press")
+    buffer.close()
+    resumed = Trainer.resume(RunDirectory.open(tmp_path / "run"), show_progress=False)
+    rewards = resumed.agent.replay_buffer.rewards[:1200, 0]
+    assert not np.allclose(rewards, relabelled)
     np.testing.assert_allclose(
-        resumed.agent.replay_buffer.rewards[:1200, 0],
-        resumed.learned.predict_rewards(states, actions),
-        rtol=1e-5,
-        atol=1e-6,
+        rewards, resumed.learned.predict_rewards(states, actions), rtol=1e-5, atol=1e-6
     )
     resumed.close()

@@ -21,6 +21,7 @@ class TrainingCallback(BaseCallback):
         super().__init__()
         self.trainer = trainer
         self._scoring: dict | None = None
+        self._checkpoint_due: int | None = None  # env steps of a checkpoint not yet written
 
     def _on_step(self) -> bool:
         """Returns False to end training: SB3's way for a callback to stop `learn`."""
@@ -42,9 +43,17 @@ class TrainingCallback(BaseCallback):
         if steps % trainer.config.eval_every == 0:
             trainer.evaluate(steps)
         if steps % trainer.config.checkpoint_every == 0:
-            trainer.checkpoint(steps)
+            self._checkpoint_due = steps
         trainer.progress_update(steps)
         return not trainer.satisfied
+
+    def _on_rollout_start(self) -> None:
+        # The checkpoint of the last step, written here rather than in `_on_step`: by now SB3
+        # has stored the step's transition, relabelled (`_on_rollout_end`) and made the step's
+        # gradient updates, so a run resumed from it picks up at exactly the next env step.
+        if self._checkpoint_due is not None:
+            self.trainer.checkpoint(self._checkpoint_due)
+            self._checkpoint_due = None
 
     def _on_rollout_end(self) -> None:
         # SB3 stores a step's transition after `_on_step`: relabel here, once it is in the buffer

@@ -21,9 +21,14 @@ class FeedbackEnv(gym.Wrapper):
         self._observations: list[np.ndarray] = []
         self._actions: list[np.ndarray] = []
         self._infos: list[dict[str, Any]] = []
+        # The env's generator as the last unseeded reset began: a checkpoint comes after that
+        # reset has drawn the next layout, and a resumed run must draw it again (exact_resume).
+        self.rng_before_reset: dict[str, Any] | None = None
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         self._observations, self._actions, self._infos = [], [], []
+        if kwargs.get("seed") is None:  # a seeded reset does not depend on the state before it
+            self.rng_before_reset = dict(self.env.unwrapped.np_random.bit_generator.state)
         return self.env.reset(**kwargs)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:

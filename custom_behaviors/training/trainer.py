@@ -22,6 +22,7 @@ from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.reward_learning.reward_ensemble import load_reward_model
 from custom_behaviors.teacher import Teacher, load_teacher
 from custom_behaviors.teacher_models import ImperfectTeacher, make_imperfect, without_noise
+from custom_behaviors.training import exact_resume
 from custom_behaviors.training import run_directory as layout
 from custom_behaviors.training.agents import load_agent, make_agent, relabel_replay_buffer
 from custom_behaviors.training.callback import TrainingCallback
@@ -107,14 +108,19 @@ class Trainer:
         if checkpoint is None:
             # Killed before the first checkpoint: start the agent over, keep every score.
             trainer.loop.episode_index = trainer.loop.next_unused_episode(0)
+            feedback_since = True
         else:
-            trainer._restore(checkpoint)
+            feedback_since = trainer._restore(checkpoint)
         trainer.learned.env_steps = trainer.agent.num_timesteps
-        if trainer.loop.update_reward_model():  # scores given after the checkpoint count too
+        # Feedback given after the checkpoint counts too. Without any, r_theta is the
+        # checkpoint's as it stands: another update would make the run differ from the unbroken.
+        if feedback_since and trainer.loop.update_reward_model():
             relabel_replay_buffer(trainer.agent.replay_buffer, trainer.learned)
         return trainer
 
-    def _restore(self, checkpoint: Path) -> None:
+    def _restore(self, checkpoint: Path) -> bool:
+        """Load the checkpoint; returns whether feedback came after it (or may have: an older
+        checkpoint does not say)."""
         state = read_state(checkpoint)
         self.agent = load_agent(self.config, checkpoint / AGENT_FILE, self.vec_env)
         if (checkpoint / REPLAY_BUFFER_FILE).exists():
@@ -132,6 +138,13 @@ class Trainer:
         self.elapsed_before = state.wall_seconds
         self.evaluations = state.evaluations
         self.satisfied_streak = state.satisfied_streak
+        resume_state = exact_resume.load(checkpoint / exact_resume.RESUME_STATE_FILE)
+        if resume_state is None:  # an older checkpoint: it resumes as before, not exactly
+            return True
+        exact_resume.restore(
+            resume_state, self.wrapper, self.vec_env, self.agent.action_space, self.loop
+        )
+        return self.loop.feedback_used != resume_state.feedback_used
 
     def checkpoint(self, steps: int) -> None:
         folder = self.run.new_checkpoint_folder()
@@ -139,6 +152,10 @@ class Trainer:
             self.agent.save(folder / AGENT_FILE)
             save_replay_buffer(self.agent.replay_buffer, folder / REPLAY_BUFFER_FILE)
             self.learned.model.save(folder / REWARD_MODEL_FILE)
+            resume_state = exact_resume.capture(
+                self.wrapper, self.agent.action_space, self.loop.candidates, self.loop.feedback_used
+            )
+            exact_resume.save(folder / exact_resume.RESUME_STATE_FILE, resume_state)
             layout.write_json(folder / STATE_FILE, self.checkpoint_state(steps).to_json())
         except OSError:
             # A full disk: give back what the half-written folder took; the last one stays whole.

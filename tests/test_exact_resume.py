@@ -1,0 +1,92 @@
+"""A run killed at a checkpoint and resumed is the run that was never killed, step for step."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from custom_behaviors.cli import main
+from custom_behaviors.training.exact_resume import RESUME_STATE_FILE
+from tests.test_training import TINY
+
+CHECKPOINT_AT = 1000  # a scoring round falls here too: its relabelling must be in the checkpoint
+
+
+def _args(run_dir: Path, *extra: str) -> list[str]:
+    args = ["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY, *extra]
+    args[args.index("--total-steps") + 1] = "2000"
+    args[args.index("--checkpoint-every") + 1] = str(CHECKPOINT_AT)
+    args[args.index("--eval-every") + 1] = "500"
+    return [*args, "--threads", "1"]
+
+
+def _checkpoint_steps(run_dir: Path) -> int | None:
+    try:
+        return json.loads((run_dir / "checkpoint" / "state.json").read_text())["env_steps"]
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def _kill_at_first_checkpoint(args: list[str], run_dir: Path) -> None:
+    child = subprocess.Popen(
+        [sys.executable, "-m", "custom_behaviors.cli", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.time() + 300
+    try:
+        while time.time() < deadline and child.poll() is None and not _checkpoint_steps(run_dir):
+            time.sleep(0.05)
+    finally:
+        os.kill(child.pid, signal.SIGKILL)
+        child.wait()
+    # Killed between the first checkpoint and the second: the resume starts at the first.
+    assert _checkpoint_steps(run_dir) == CHECKPOINT_AT, "the child was not killed in time"
+
+
+def _history(run_dir: Path) -> dict[str, Any]:
+    """Each step's learned return, each round's scores and each evaluation, by env steps (a
+    line the killed process logged past its checkpoint is logged again by the resume)."""
+    history: dict[str, Any] = {"episode": {}, "scoring": {}, "eval": {}}
+    for line in (run_dir / "metrics.jsonl").read_text().splitlines():
+        row = json.loads(line)
+        kind = row["kind"]
+        if kind == "episode":
+            history[kind][row["env_steps"]] = row["learned_return"]
+        elif kind == "scoring":
+            history[kind][row["env_steps"]] = (
+                row.get("scores"),
+                row.get("answers"),
+                row["reward_loss"],
+            )
+        elif kind == "eval":
+            history[kind][row["env_steps"]] = (row["success"], row["teacher_score"])
+    return history
+
+
+@pytest.mark.parametrize("feedback", ["scores", "preferences"])
+def test_a_run_killed_at_a_checkpoint_resumes_into_the_unbroken_run(
+    tmp_path: Path, feedback: str
+) -> None:
+    extra = ("--feedback", feedback) + (
+        ("--pretrain-steps", "300") if feedback == "preferences" else ()
+    )
+    unbroken, killed = tmp_path / "unbroken", tmp_path / "killed"
+    assert main(_args(unbroken, *extra)) == 0
+    _kill_at_first_checkpoint(_args(killed, *extra), killed)
+    assert (killed / "checkpoint" / RESUME_STATE_FILE).is_file()
+    assert main(["train", "--resume", str(killed), "--quiet"]) == 0
+
+    expected, got = _history(unbroken), _history(killed)
+    assert len(expected["episode"]) == 20 and len(expected["scoring"]) >= 2
+    # Before checkpoints kept the generators and the candidates, and were written after the
+    # step's gradient updates, the resumed run differed from the first episode after the kill.
+    assert got == expected
