@@ -14,6 +14,8 @@ from typing import Any
 import pytest
 
 from custom_behaviors.cli import main
+from custom_behaviors.errors import UserError
+from custom_behaviors.training import exact_resume
 from custom_behaviors.training.exact_resume import RESUME_STATE_FILE
 from tests.test_training import TINY
 
@@ -90,3 +92,14 @@ def test_a_run_killed_at_a_checkpoint_resumes_into_the_unbroken_run(
     # Before checkpoints kept the generators and the candidates, and were written after the
     # step's gradient updates, the resumed run differed from the first episode after the kill.
     assert got == expected
+
+
+def test_a_damaged_resume_state_is_a_message_naming_the_file(tmp_path: Path) -> None:
+    path = tmp_path / RESUME_STATE_FILE
+    assert exact_resume.load(path) is None  # a checkpoint from before: resumed as before
+    path.write_bytes(b"\x80\x05 not a pickle")
+    with pytest.raises(UserError, match=f"resume state {path} could not be read"):
+        exact_resume.load(path)
+    exact_resume.save(path, "a string")  # type: ignore[arg-type]
+    with pytest.raises(UserError, match="is not a custom-behaviors resume state"):
+        exact_resume.load(path)

@@ -30,6 +30,7 @@ import numpy as np
 import torch
 
 from custom_behaviors.episode import EpisodeRecord
+from custom_behaviors.errors import UserError
 from custom_behaviors.training.feedback_env import FeedbackEnv
 
 RESUME_STATE_FILE = "resume_state.pkl"
@@ -72,8 +73,17 @@ def load(path: Path) -> ResumeState | None:
     """The state `save` wrote; None for a checkpoint written before this file existed."""
     if not path.is_file():
         return None
-    with path.open("rb") as file:
-        return pickle.load(file)  # noqa: S301 - our own file, in the run's own checkpoint
+    try:
+        with path.open("rb") as file:
+            state = pickle.load(file)  # noqa: S301 - our own file, in the run's own checkpoint
+    except (OSError, EOFError, pickle.UnpicklingError, AttributeError) as error:
+        raise UserError(
+            f"the checkpoint's resume state {path} could not be read ({error}); move it away "
+            "to resume from the rest of the checkpoint, without the exact continuation"
+        ) from None
+    if not isinstance(state, ResumeState):
+        raise UserError(f"{path} is not a custom-behaviors resume state")
+    return state
 
 
 def restore(
