@@ -11,12 +11,14 @@ import time
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import pytest
 
 from custom_behaviors.cli import main
 from custom_behaviors.errors import UserError
 from custom_behaviors.training import exact_resume
 from custom_behaviors.training.exact_resume import RESUME_STATE_FILE
+from custom_behaviors.training.feedback_env import FeedbackEnv
 from tests.test_training import TINY
 
 CHECKPOINT_AT = 1000  # a scoring round falls here too: its relabelling must be in the checkpoint
@@ -103,3 +105,33 @@ def test_a_damaged_resume_state_is_a_message_naming_the_file(tmp_path: Path) -> 
     exact_resume.save(path, "a string")  # type: ignore[arg-type]
     with pytest.raises(UserError, match="is not a custom-behaviors resume state"):
         exact_resume.load(path)
+
+
+class _Loop:
+    """The two things `restore` reads of a feedback loop, and the candidates it sets."""
+
+    def __init__(self, feedback_used: int, stored: int) -> None:
+        self.feedback_used, self.buffer, self.candidates = feedback_used, [None] * stored, []
+
+
+class _VecEnv:
+    def _reset_seeds(self) -> None:
+        self.seeds_dropped = True
+
+
+def test_candidates_come_back_only_if_nothing_was_stored_or_answered_since() -> None:
+    env = FeedbackEnv(gym.make("Pendulum-v1"), reward=lambda *args: 0.0)  # type: ignore[arg-type]
+    env.reset(seed=0)
+    env.reset()  # unseeded: the state before it is what a resume must draw from again
+    before = env.rng_before_reset
+    first = env.unwrapped.np_random.uniform()
+    state = exact_resume.capture(env, env.action_space, [(7, "episode 7")], 3, 5)  # type: ignore[list-item]
+    for loop, restored in ((_Loop(3, 5), True), (_Loop(4, 5), False), (_Loop(3, 6), False)):
+        vec_env = _VecEnv()
+        exact_resume.restore(state, env, vec_env, env.action_space, loop)
+        assert vec_env.seeds_dropped
+        assert loop.candidates == ([(7, "episode 7")] if restored else [])
+        assert exact_resume.feedback_since(state, loop) is not restored
+        assert env.unwrapped.np_random.bit_generator.state == before
+    env.reset()
+    assert env.unwrapped.np_random.uniform() == first  # the same layout draw again

@@ -14,7 +14,8 @@ exactly as the unbroken run would have: the same seed gives the same run across 
 Exact when the checkpoint falls at an episode's end (every checkpoint does at the defaults:
 5,000 env steps, 100 an episode) and no feedback came after it. A run killed after a later
 round keeps those answers, which the unbroken run got at other moments, so it goes on from
-them instead; its old candidates are then left out, so that no episode is asked about twice.
+them instead; its old candidates are then left out, so that no episode is asked about twice
+(as they are when a round the kill cut short had stored episodes).
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ class ResumeState:
     action_space_rng: dict[str, Any] | None
     candidates: list[tuple[int, EpisodeRecord]]  # the feedback loop's, by episode index
     feedback_used: int  # feedback items given by the checkpoint
+    stored: int = -1  # items (episodes or queries) in the feedback buffer then; -1: not kept
 
 
 def capture(
@@ -52,6 +54,7 @@ def capture(
     action_space: gym.Space,
     candidates: list[tuple[int, EpisodeRecord]],
     feedback_used: int,
+    stored: int,
 ) -> ResumeState:
     return ResumeState(
         python_rng=random.getstate(),
@@ -61,6 +64,7 @@ def capture(
         action_space_rng=dict(action_space.np_random.bit_generator.state),
         candidates=list(candidates),
         feedback_used=feedback_used,
+        stored=stored,
     )
 
 
@@ -94,7 +98,9 @@ def restore(
     loop: Any,
 ) -> None:
     """Put every generator back as `capture` found it, after the agent was loaded (which
-    reseeds them), and the loop's candidates if no feedback came after the checkpoint."""
+    reseeds them), and the loop's candidates if nothing came after the checkpoint: no answer,
+    and no episode stored by a round the kill cut short (a candidate it stored could be chosen
+    again)."""
     random.setstate(state.python_rng)
     np.random.set_state(state.numpy_rng)
     torch.set_rng_state(state.torch_rng)
@@ -105,5 +111,11 @@ def restore(
         env.unwrapped.np_random.bit_generator.state = state.env_rng
     if state.action_space_rng is not None:
         action_space.np_random.bit_generator.state = state.action_space_rng
-    if loop.feedback_used == state.feedback_used:
+    if not feedback_since(state, loop):
         loop.candidates = list(state.candidates)
+
+
+def feedback_since(state: ResumeState, loop: Any) -> bool:
+    """Whether the feedback buffer changed after the checkpoint: an answer, a revision or a
+    stored episode or query."""
+    return loop.feedback_used != state.feedback_used or len(loop.buffer) != state.stored

@@ -144,7 +144,7 @@ class Trainer:
         exact_resume.restore(
             resume_state, self.wrapper, self.vec_env, self.agent.action_space, self.loop
         )
-        return self.loop.feedback_used != resume_state.feedback_used
+        return exact_resume.feedback_since(resume_state, self.loop)
 
     def checkpoint(self, steps: int) -> None:
         folder = self.run.new_checkpoint_folder()
@@ -153,7 +153,11 @@ class Trainer:
             save_replay_buffer(self.agent.replay_buffer, folder / REPLAY_BUFFER_FILE)
             self.learned.model.save(folder / REWARD_MODEL_FILE)
             resume_state = exact_resume.capture(
-                self.wrapper, self.agent.action_space, self.loop.candidates, self.loop.feedback_used
+                self.wrapper,
+                self.agent.action_space,
+                self.loop.candidates,
+                self.loop.feedback_used,
+                len(self.loop.buffer),
             )
             exact_resume.save(folder / exact_resume.RESUME_STATE_FILE, resume_state)
             layout.write_json(folder / STATE_FILE, self.checkpoint_state(steps).to_json())
