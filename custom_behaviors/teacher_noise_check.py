@@ -30,6 +30,7 @@ from custom_behaviors.reference_episodes import ReferenceGroup
 from custom_behaviors.teacher import Teacher
 from custom_behaviors.teacher_check import EQUALITY_BAND
 from custom_behaviors.teacher_models import make_imperfect
+from custom_behaviors.training.summary import format_table
 
 NOISE_DRAWS = 20  # imperfect scores per episode: the fractions are means over these draws
 KEPT_WARNING = 0.5  # warn when fewer random pairs than this keep the teacher's order
@@ -118,21 +119,16 @@ def order_kept(
 
 def order_table(rows: Sequence[OrderKept]) -> str:
     """One aligned row per kind of pair."""
-    header = ("pairs", "ordered", "kept", "tied", "reversed", "skipped")
-    lines = [header] + [
-        (
-            row.pairs,
-            str(row.ordered),
-            *(f"{value:.0%}" for value in (row.kept, row.tied, row.reversed, row.skipped)),
-        )
-        for row in rows
-    ]
-    widths = [max(len(line[column]) for line in lines) for column in range(len(header))]
-    return "\n".join(
-        "  ".join(
-            [line[0].ljust(widths[0]), *(c.rjust(w) for c, w in zip(line[1:], widths[1:]))]
-        ).rstrip()
-        for line in lines
+    return format_table(
+        ("pairs", "ordered", "kept", "tied", "reversed", "skipped"),
+        [
+            (
+                row.pairs,
+                row.ordered,
+                *(f"{v:.0%}" for v in (row.kept, row.tied, row.reversed, row.skipped)),
+            )
+            for row in rows
+        ],
     )
 
 

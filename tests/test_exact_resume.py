@@ -125,7 +125,9 @@ def test_candidates_come_back_only_if_nothing_was_stored_or_answered_since() -> 
     env.reset()  # unseeded: the state before it is what a resume must draw from again
     before = env.rng_before_reset
     first = env.unwrapped.np_random.uniform()
-    state = exact_resume.capture(env, env.action_space, [(7, "episode 7")], 3, 5)  # type: ignore[list-item]
+    saved = _Loop(3, 5)
+    saved.candidates = [(7, "episode 7")]  # type: ignore[list-item]
+    state = exact_resume.capture(env, env.action_space, saved)
     for loop, restored in ((_Loop(3, 5), True), (_Loop(4, 5), False), (_Loop(3, 6), False)):
         vec_env = _VecEnv()
         exact_resume.restore(state, env, vec_env, env.action_space, loop)

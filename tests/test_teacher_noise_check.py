@@ -44,7 +44,7 @@ def test_pairs_are_counted_kept_tied_reversed_or_skipped_by_hand() -> None:
     assert (every.kept, every.tied, every.reversed, every.skipped) == (0.5, 0.1, 0.2, 0.2)
     table = order_table([random, close, every]).splitlines()
     assert table[0].split() == ["pairs", "ordered", "kept", "tied", "reversed", "skipped"]
-    assert table[1].split() == ["random", "episodes", "3", "17%", "17%", "33%", "33%"]
+    assert table[2].split() == ["random", "episodes", "3", "17%", "17%", "33%", "33%"]
 
 
 def test_the_warning_names_the_noise_and_what_random_pairs_keep() -> None:

@@ -49,22 +49,17 @@ class ResumeState:
     stored: int = -1  # items (episodes or queries) in the feedback buffer then; -1: not kept
 
 
-def capture(
-    env: FeedbackEnv,
-    action_space: gym.Space,
-    candidates: list[tuple[int, EpisodeRecord]],
-    feedback_used: int,
-    stored: int,
-) -> ResumeState:
+def capture(env: FeedbackEnv, action_space: gym.Space, loop: Any) -> ResumeState:
+    """The state as it is now; `loop` is the feedback loop (scores or preferences)."""
     return ResumeState(
         python_rng=random.getstate(),
         numpy_rng=np.random.get_state(),
         torch_rng=torch.get_rng_state(),
         env_rng=env.rng_before_reset,
         action_space_rng=dict(action_space.np_random.bit_generator.state),
-        candidates=list(candidates),
-        feedback_used=feedback_used,
-        stored=stored,
+        candidates=list(loop.candidates),
+        feedback_used=loop.feedback_used,
+        stored=len(loop.buffer),
     )
 
 

@@ -152,13 +152,7 @@ class Trainer:
             self.agent.save(folder / AGENT_FILE)
             save_replay_buffer(self.agent.replay_buffer, folder / REPLAY_BUFFER_FILE)
             self.learned.model.save(folder / REWARD_MODEL_FILE)
-            resume_state = exact_resume.capture(
-                self.wrapper,
-                self.agent.action_space,
-                self.loop.candidates,
-                self.loop.feedback_used,
-                len(self.loop.buffer),
-            )
+            resume_state = exact_resume.capture(self.wrapper, self.agent.action_space, self.loop)
             exact_resume.save(folder / exact_resume.RESUME_STATE_FILE, resume_state)
             layout.write_json(folder / STATE_FILE, self.checkpoint_state(steps).to_json())
         except OSError:
