@@ -1,0 +1,177 @@
+"""Replay a finished run's scored episodes through noise, and ask how well r_theta still ranks.
+
+    python benchmarks/score_replay.py RUN_DIR [RUN_DIR ...] [--noise gauss:0.8]
+        [--variants default,clean,uniform] [--max-scores 150] [--noise-seeds 2]
+
+Each RUN_DIR is a finished `custom-behaviors train` run of a teacher without imperfections, so
+its scores.sqlite holds real episodes of a learning policy with the teacher's exact scores. The
+replay feeds those episodes, in the order they were scored, to a fresh reward model as the
+loop does (rounds of `--round` scores, `--updates` Adam steps after each), but with the scores
+passed through `--noise` (the teacher models of `--teacher-noise`). After each round it
+measures the reward fidelity that matters to the policy: the Kendall tau of r_theta's returns
+against the exact scores on the next `--ahead` episodes, which the model has not seen.
+
+Variants (one reward model each, the run's own settings unless named):
+- default: the loop's reward model (adaptive labels, priority pairs);
+- clean: the same, on the exact scores (what the noise costs);
+- uniform, hard: uniform pair sampling; hard labels;
+- updates20: 20 Adam steps a round instead of 100;
+- decay: AdamW with weight decay 0.01 (not a product setting);
+- ensemble3: the mean return of three reward models seeded apart.
+Prints the mean tau over rounds and at three points per variant, over runs x noise seeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from custom_behaviors.reward_learning.ranking import kendall_tau_b
+from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
+from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
+from custom_behaviors.reward_learning.scoring_records import ScoredSet
+from custom_behaviors.teacher import load_teacher
+from custom_behaviors.teacher_models import ImperfectTeacher
+from custom_behaviors.training.summary import format_table
+
+VARIANTS = ("default", "clean", "uniform", "hard", "updates20", "decay", "ensemble3")
+
+
+def noisy_scores(scores: np.ndarray, teacher: str, noise: str, seed: int) -> np.ndarray:
+    """The exact scores through the imperfections, with the product's own noise models."""
+    imperfect = ImperfectTeacher(load_teacher(teacher), noise, seed=seed)
+    out = []
+    for score in scores:
+        value: float | None = float(score)
+        for step in imperfect.chain:
+            value = None if value is None else imperfect.apply(step, value)
+        out.append(np.nan if value is None else float(np.clip(value, 0.0, 10.0)))
+    return np.asarray(out)
+
+
+def subset(scored: ScoredSet, index: np.ndarray, scores: np.ndarray) -> ScoredSet:
+    return ScoredSet(
+        ids=scored.ids[index],
+        states=[scored.states[i] for i in index],
+        actions=[scored.actions[i] for i in index],
+        scores=scores[index],
+        teachers=[scored.teachers[i] for i in index],
+    )
+
+
+def replay(
+    scored: ScoredSet,
+    exact: np.ndarray,
+    given: np.ndarray,
+    variant: str,
+    config: RewardModelConfig,
+    args: argparse.Namespace,
+    seed: int,
+) -> list[tuple[int, float]]:
+    """(scores seen, tau on the next --ahead episodes) after each round."""
+    obs_dim, act_dim = scored.states[0].shape[1], scored.actions[0].shape[1]
+    if variant == "uniform":
+        config = dataclasses.replace(config, pair_sampling="uniform")
+    if variant == "hard":
+        config = dataclasses.replace(config, label_mode="hard")
+    copies = 3 if variant == "ensemble3" else 1
+    models = [
+        RewardModel(obs_dim, act_dim, dataclasses.replace(config, seed=seed + 1000 * k))
+        for k in range(copies)
+    ]
+    if variant == "decay":
+        for m in models:
+            m.optimizer = torch.optim.AdamW(m.net.parameters(), lr=config.lr, weight_decay=0.01)
+    updates = 20 if variant == "updates20" else args.updates
+    rng = np.random.default_rng(seed)
+    answered = np.flatnonzero(~np.isnan(given))
+    out = []
+    last = min(args.max_scores, len(exact) - args.ahead)
+    for seen in range(args.round, last + 1, args.round):
+        train = answered[answered < seen]
+        if len(train) < 2:
+            continue
+        for m in models:
+            m.update(subset(scored, train, given), updates, rng)
+        ahead = np.arange(seen, seen + args.ahead)
+        states = [scored.states[i] for i in ahead]
+        actions = [scored.actions[i] for i in ahead]
+        returns = np.mean([m.predict_returns(states, actions) for m in models], axis=0)
+        out.append((seen, kendall_tau_b(returns, exact[ahead])))
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("runs", nargs="+", type=Path)
+    parser.add_argument("--noise", default="gauss:0.8")
+    parser.add_argument("--variants", default="default,clean,uniform")
+    parser.add_argument("--max-scores", type=int, default=150)
+    parser.add_argument("--round", type=int, default=5)
+    parser.add_argument("--ahead", type=int, default=25)
+    parser.add_argument("--updates", type=int, default=100)
+    parser.add_argument("--noise-seeds", type=int, default=2)
+    parser.add_argument("--threads", type=int, default=1)
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    variants = args.variants.split(",")
+    unknown = sorted(set(variants) - set(VARIANTS))
+    if unknown:
+        parser.error(f"unknown variants {unknown}; expected some of {', '.join(VARIANTS)}")
+    taus: dict[str, list[list[tuple[int, float]]]] = {v: [] for v in variants}
+    started = time.perf_counter()
+    for run in args.runs:
+        settings = json.loads((run / "config.json").read_text())
+        if settings.get("teacher_noise"):
+            parser.error(f"{run}: its teacher had imperfections ({settings['teacher_noise']})")
+        config = RewardModelConfig(
+            input=settings["reward_input"],
+            label_mode=settings["label_mode"],
+            pair_sampling=settings["pair_sampling"],
+        )
+        with ScoringBuffer(run / "scores.sqlite") as buffer:
+            scored = buffer.scored()
+        exact = scored.scores
+        for noise_seed in range(args.noise_seeds):
+            given = noisy_scores(exact, settings["teacher"], args.noise, seed=noise_seed)
+            for variant in variants:
+                scores = exact if variant == "clean" else given
+                taus[variant].append(
+                    replay(scored, exact, scores, variant, config, args, settings["seed"])
+                )
+                print(
+                    f"{run.name} noise seed {noise_seed} {variant}: mean tau "
+                    f"{np.mean([t for _, t in taus[variant][-1]]):.3f} "
+                    f"({time.perf_counter() - started:.0f} s)",
+                    flush=True,
+                )
+    marks = sorted({seen for curves in taus.values() for c in curves for seen, _ in c})
+    points = [marks[len(marks) // 4], marks[len(marks) // 2], marks[-1]]
+    rows = []
+    for variant, curves in taus.items():
+        means = [np.mean([t for _, t in c]) for c in curves]
+        at = [[dict(c).get(p, np.nan) for c in curves] for p in points]
+        rows.append(
+            (
+                variant,
+                f"{np.mean(means):.3f} +- {np.std(means):.3f}",
+                *(f"{np.nanmean(a):.3f}" for a in at),
+            )
+        )
+    print(
+        f"\nKendall tau of r_theta's returns against the exact scores of the next {args.ahead} "
+        f"episodes, noise {args.noise}, {len(args.runs)} runs x {args.noise_seeds} noise seeds"
+    )
+    print(format_table(("variant", "mean over rounds", *(f"at {p} scores" for p in points)), rows))
+
+
+if __name__ == "__main__":
+    main()
