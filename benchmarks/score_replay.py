@@ -11,7 +11,8 @@ passed through `--noise` (the teacher models of `--teacher-noise`). After each r
 measures the reward fidelity that matters to the policy: the Kendall tau of r_theta's returns
 against the exact scores on the next `--ahead` episodes, which the model has not seen.
 
-Variants (one reward model each, the run's own settings unless named):
+Variants (one reward model each, the run's own settings unless named; join with "+" to
+combine, e.g. clean+updates20):
 - default: the loop's reward model (adaptive labels, priority pairs);
 - clean: the same, on the exact scores (what the noise costs);
 - uniform, hard: uniform pair sampling; hard labels;
@@ -40,7 +41,7 @@ from custom_behaviors.teacher import load_teacher
 from custom_behaviors.teacher_models import ImperfectTeacher
 from custom_behaviors.training.summary import format_table
 
-VARIANTS = ("default", "clean", "uniform", "hard", "updates20", "decay", "ensemble3")
+CHANGES = ("default", "clean", "uniform", "hard", "updates20", "decay", "ensemble3")
 
 
 def noisy_scores(scores: np.ndarray, teacher: str, noise: str, seed: int) -> np.ndarray:
@@ -76,19 +77,20 @@ def replay(
 ) -> list[tuple[int, float]]:
     """(scores seen, tau on the next --ahead episodes) after each round."""
     obs_dim, act_dim = scored.states[0].shape[1], scored.actions[0].shape[1]
-    if variant == "uniform":
+    changes = set(variant.split("+"))
+    if "uniform" in changes:
         config = dataclasses.replace(config, pair_sampling="uniform")
-    if variant == "hard":
+    if "hard" in changes:
         config = dataclasses.replace(config, label_mode="hard")
-    copies = 3 if variant == "ensemble3" else 1
+    copies = 3 if "ensemble3" in changes else 1
     models = [
         RewardModel(obs_dim, act_dim, dataclasses.replace(config, seed=seed + 1000 * k))
         for k in range(copies)
     ]
-    if variant == "decay":
+    if "decay" in changes:
         for m in models:
             m.optimizer = torch.optim.AdamW(m.net.parameters(), lr=config.lr, weight_decay=0.01)
-    updates = 20 if variant == "updates20" else args.updates
+    updates = 20 if "updates20" in changes else args.updates
     rng = np.random.default_rng(seed)
     answered = np.flatnonzero(~np.isnan(given))
     out = []
@@ -119,13 +121,14 @@ def main() -> None:
     parser.add_argument("--ahead", type=int, default=25)
     parser.add_argument("--updates", type=int, default=100)
     parser.add_argument("--noise-seeds", type=int, default=2)
+    parser.add_argument("--first-noise-seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     variants = args.variants.split(",")
-    unknown = sorted(set(variants) - set(VARIANTS))
+    unknown = sorted({c for v in variants for c in v.split("+")} - set(CHANGES))
     if unknown:
-        parser.error(f"unknown variants {unknown}; expected some of {', '.join(VARIANTS)}")
+        parser.error(f"unknown variants {unknown}; expected some of {', '.join(CHANGES)}")
     taus: dict[str, list[list[tuple[int, float]]]] = {v: [] for v in variants}
     started = time.perf_counter()
     for run in args.runs:
@@ -140,10 +143,10 @@ def main() -> None:
         with ScoringBuffer(run / "scores.sqlite") as buffer:
             scored = buffer.scored()
         exact = scored.scores
-        for noise_seed in range(args.noise_seeds):
+        for noise_seed in range(args.first_noise_seed, args.first_noise_seed + args.noise_seeds):
             given = noisy_scores(exact, settings["teacher"], args.noise, seed=noise_seed)
             for variant in variants:
-                scores = exact if variant == "clean" else given
+                scores = exact if "clean" in variant.split("+") else given
                 taus[variant].append(
                     replay(scored, exact, scores, variant, config, args, settings["seed"])
                 )
