@@ -47,13 +47,8 @@ CHANGES = ("default", "clean", "uniform", "hard", "updates20", "decay", "ensembl
 def noisy_scores(scores: np.ndarray, teacher: str, noise: str, seed: int) -> np.ndarray:
     """The exact scores through the imperfections, with the product's own noise models."""
     imperfect = ImperfectTeacher(load_teacher(teacher), noise, seed=seed)
-    out = []
-    for score in scores:
-        value: float | None = float(score)
-        for step in imperfect.chain:
-            value = None if value is None else imperfect.apply(step, value)
-        out.append(np.nan if value is None else float(np.clip(value, 0.0, 10.0)))
-    return np.asarray(out)
+    given = [imperfect.imperfect(float(score)) for score in scores]
+    return np.asarray([np.nan if score is None else score for score in given])
 
 
 def subset(scored: ScoredSet, index: np.ndarray, scores: np.ndarray) -> ScoredSet:

@@ -151,6 +151,10 @@ class ImperfectTeacher(Teacher):
             chain = chain[1:]
         else:
             score = self.teacher.score(episode)
+        return self.through(chain, score)
+
+    def through(self, chain: tuple[Imperfection, ...], score: float | None) -> float | None:
+        """A score through `chain` (score-level imperfections; myopic needs the episode)."""
         for step in chain:
             if score is None:
                 return None  # a skip stays a skip
@@ -158,6 +162,13 @@ class ImperfectTeacher(Teacher):
         return (
             None if score is None else float(np.clip(score, SCORE_MIN, SCORE_MAX)) + 0.0
         )  # no -0.0
+
+    def imperfect(self, score: float | None) -> float | None:
+        """An exact score as this teacher would give it: for replaying scores already given
+        (benchmarks/score_replay.py). Refused for myopic, which rescores the episode."""
+        if self.chain[0].kind == "myopic":
+            raise UserError(f"--teacher-noise {self.spec}: myopic needs the episode, not its score")
+        return self.through(self.chain, score)
 
     def apply(self, step: Imperfection, score: float) -> float | None:
         """One imperfection on one score in [0, 10]."""

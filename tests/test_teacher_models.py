@@ -262,3 +262,18 @@ def test_every_model_is_deterministic_by_seed_and_resumes_from_its_state(spec: s
     assert [resumed.score(e) for e in episodes * 5] == rest
     other = ImperfectTeacher(SidePress(), spec, seed=6)
     assert [other.score(e) for e in episodes * 5] != first
+
+
+def test_an_exact_score_replayed_gets_the_imperfections_its_episode_would() -> None:
+    # benchmarks/score_replay.py puts scores already given through a model: the same draws as
+    # scoring the episodes themselves, and myopic, which needs the episode, is refused.
+    rng = np.random.default_rng(0)
+    makers = (side_press_episode, tip_press_episode, random_wander_episode)
+    episodes = [make(rng) for make in makers]
+    spec = "gauss:0.4,integer,mistake:0.2,skip:0.2"
+    scorer = ImperfectTeacher(SidePress(), spec, seed=3)
+    scored = [scorer.score(e) for e in episodes * 4]
+    replayer = ImperfectTeacher(SidePress(), spec, seed=3)
+    assert [replayer.imperfect(SidePress().score(e)) for e in episodes * 4] == scored
+    with pytest.raises(UserError, match="myopic needs the episode"):
+        ImperfectTeacher(SidePress(), "myopic:0.9,gauss:0.8", seed=0).imperfect(5.0)
