@@ -251,17 +251,19 @@ def test_the_report_reads_partial_sweeps(
     fake_trial(trials / "label_mode=adaptive-seed0", [(1000, 5, 0.5), (2000, 10, 0.9)], True)
     fake_trial(trials / "label_mode=adaptive-seed1", [(1000, 10, 1.0), (2000, 15, 1.0)], True)
     fake_trial(trials / "label_mode=adaptive-seed2", [(1000, 5, 0.0)], False)  # still running
-    fake_trial(trials / "label_mode=hard-seed0", [(1000, 5, 0.2)], False)  # seeds 1, 2 not begun
+    # Still running, past the target already; seeds 1 and 2 not begun.
+    fake_trial(trials / "label_mode=hard-seed0", [(1000, 5, 0.2), (2000, 10, 0.95)], False)
     assert main(["sweep-report", str(out), "--cross-episodes", "3"]) == 0
     text = capsys.readouterr().out
     rows = {row[0]: " ".join(row[1:]) for row in table_rows(text)}
-    # finished, reached 90%, then at the first 90%: env steps, scores used, wall s; then the final
-    # style success judged by side_press (the runs' own final evaluations) and by tip_vertical
+    # finished, reached 90% (of the finished seeds), then at the first 90%: env steps, scores
+    # used, wall s; then the final style success judged by side_press (the runs' own final
+    # evaluations) and by tip_vertical. A seed counts toward "reached" once it has finished.
     assert (
         rows["label_mode=adaptive"]
-        == "2 of 3 2 of 3 1500 (1000-2000) 10 scores 150 (100-200) 95% (90-100%) 25%"
+        == "2 of 3 2 of 2 1500 (1000-2000) 10 scores 150 (100-200) 95% (90-100%) 25%"
     )
-    assert rows["label_mode=hard"] == "0 of 3 0 of 3 - - - - -"
+    assert rows["label_mode=hard"] == "0 of 3 0 of 0 - - - - -"
     assert (out / "report.txt").read_text().startswith(text.split("\n\n")[0])
     assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -270,7 +272,7 @@ def test_the_report_reads_partial_sweeps(
     text = capsys.readouterr().out
     assert "reached 50%" in text.splitlines()[0]
     rows = {row[0]: " ".join(row[1:]) for row in table_rows(text)}
-    assert rows["label_mode=adaptive"].startswith("2 of 3 2 of 3 1000 8 (5-10) scores")
+    assert rows["label_mode=adaptive"].startswith("2 of 3 2 of 2 1000 8 (5-10) scores")
     assert main(["sweep-report", str(out), "--target", "1.5"]) == 2
     assert "--target 1.5: expected a fraction in (0, 1]" in capsys.readouterr().err
 

@@ -33,7 +33,10 @@ class SettingResult:
     finished: int = 0
     evaluations: list[list[dict[str, Any]]] = field(default_factory=list)  # per seed with any
     ended: list[bool] = field(default_factory=list)  # per seed in `evaluations`: it finished
-    first_success: list[dict[str, Any]] = field(default_factory=list)  # per seed that reached it
+    # Per finished seed that reached the target. A seed still running counts once it ends, so a
+    # live sweep and its archive (finished trials only) give one table, and "k of n" never
+    # counts seeds that have not run.
+    first_success: list[dict[str, Any]] = field(default_factory=list)
     final: dict[str, list[float]] = field(default_factory=dict)  # teacher -> per finished seed
 
 
@@ -50,10 +53,10 @@ def collect(out: Path, cross_episodes: int, target: float = STYLE_TARGET) -> lis
             result.evaluations.append(evaluations)
             result.ended.append(is_finished(path))
         reached = [row for row in evaluations if row["style_success"] >= target]
-        if reached:
-            result.first_success.append(reached[0])
         if is_finished(path):
             result.finished += 1
+            if reached:
+                result.first_success.append(reached[0])
             figures = cross_style_success(path, cross_episodes) if cross_episodes > 0 else {}
             if not figures and evaluations:  # cross-evaluation off: the run's own teacher only
                 figures = {evaluations[-1]["teacher"]: evaluations[-1]["style_success"]}
@@ -110,7 +113,7 @@ def table(results: Sequence[SettingResult], target: float = STYLE_TARGET) -> str
             (
                 r.name,
                 f"{r.finished} of {r.seeds}",
-                f"{len(firsts)} of {r.seeds}",
+                f"{len(firsts)} of {r.finished}",
                 spread([row["env_steps"] for row in firsts]),
                 feedback_spread(firsts),
                 spread([row["wall_seconds"] for row in firsts]),
@@ -129,9 +132,9 @@ def write_report(
     results = collect(out, cross_episodes, target)
     text = table(results, target)
     note = (
-        f"reached {target:.0%}: seeds with an evaluation at >= {target:.0%} style "
-        "success; env steps, feedback used (scores, or answered preference queries), wall s: "
-        "at the first such evaluation, median "
+        f"reached {target:.0%}: of the finished seeds, those with an evaluation at >= "
+        f"{target:.0%} style success; env steps, feedback used (scores, or answered "
+        "preference queries), wall s: at the first such evaluation, median "
         "(min-max) over those seeds; final T: style success of the final model judged by "
         "teacher T, over finished seeds (its own teacher: the run's final evaluation; the "
         f"others: {cross_episodes} episodes)"
