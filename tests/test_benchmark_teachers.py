@@ -117,3 +117,20 @@ def test_scores_and_intents_stay_in_range(env: RobotTaskEnv, name: str) -> None:
             assert intent.shape == (len(episode),)
             assert np.all((intent >= 0.0) & (intent <= 1.0))
             assert 0.0 <= teacher.score(episode) <= 10.0
+
+
+def test_tip_vertical_wide_is_tip_vertical_on_a_wider_scale() -> None:
+    # Session 11's test of the scale against the noise: only full_marks_intent differs, so the
+    # intent (and a --reward true run) and satisfied are tip_vertical's, each score x 0.65/0.25.
+    from custom_behaviors.teachers.tip_vertical import TipVertical
+    from tests.episode_factory import random_wander_episode, side_press_episode, tip_press_episode
+
+    wide, base = load_teacher(f"{TEACHERS / 'tip_vertical_wide.py:TipVerticalWide'}"), TipVertical()
+    assert wide.name == "tip_vertical_wide" and isinstance(wide, ScriptedTeacher)
+    rng = np.random.default_rng(0)
+    for make in (random_wander_episode, side_press_episode, tip_press_episode):
+        episode = make(rng)
+        np.testing.assert_array_equal(wide.intent(episode), base.intent(episode))
+        assert wide.satisfied(episode) == base.satisfied(episode)
+        expected = min(10.0, base.score(episode) * 0.65 / 0.25)
+        assert wide.score(episode) == pytest.approx(expected)
