@@ -20,6 +20,7 @@ combine, e.g. clean+updates20):
 - decay: AdamW with weight decay 0.01 (not a product setting);
 - ensemble3: the mean return of three reward models seeded apart.
 Prints the mean tau over rounds and at three points per variant, over runs x noise seeds.
+`--scale` replays a teacher that scores the same episodes on a wider scale.
 """
 
 from __future__ import annotations
@@ -110,6 +111,13 @@ def main() -> None:
     )
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--noise", default="gauss:0.8")
+    parser.add_argument(
+        "--scale",
+        type=float,
+        default=1.0,
+        help="multiply the exact scores by this, clipped at 10, before the noise: the same "
+        "teacher on a wider scale (benchmarks/teachers/tip_vertical_wide.py is 2.6)",
+    )
     parser.add_argument("--variants", default="default,clean,uniform")
     parser.add_argument("--max-scores", type=int, default=150)
     parser.add_argument("--round", type=int, default=5)
@@ -137,7 +145,7 @@ def main() -> None:
         )
         with ScoringBuffer(run / "scores.sqlite") as buffer:
             scored = buffer.scored()
-        exact = scored.scores
+        exact = np.minimum(scored.scores * args.scale, 10.0)
         for noise_seed in range(args.first_noise_seed, args.first_noise_seed + args.noise_seeds):
             given = noisy_scores(exact, settings["teacher"], args.noise, seed=noise_seed)
             for variant in variants:
@@ -166,7 +174,8 @@ def main() -> None:
         )
     print(
         f"\nKendall tau of r_theta's returns against the exact scores of the next {args.ahead} "
-        f"episodes, noise {args.noise}, {len(args.runs)} runs x {args.noise_seeds} noise seeds"
+        f"episodes, noise {args.noise}, scores x{args.scale:g}, {len(args.runs)} runs x "
+        f"{args.noise_seeds} noise seeds"
     )
     print(format_table(("variant", "mean over rounds", *(f"at {p} scores" for p in points)), rows))
 
