@@ -37,16 +37,6 @@ from custom_behaviors.training.summary import format_table
 CHUNK = 25  # gradient steps per timed update; the precisions take turns chunk by chunk
 
 
-def subset(scored: ScoredSet, index: np.ndarray) -> ScoredSet:
-    return ScoredSet(
-        scored.ids[index],
-        [scored.states[i] for i in index],
-        [scored.actions[i] for i in index],
-        scored.scores[index],
-        [scored.teachers[i] for i in index],
-    )
-
-
 def datasets(
     args: argparse.Namespace, seed: int
 ) -> dict[str, tuple[ScoredSet, ScoredSet, np.ndarray]]:
@@ -54,10 +44,10 @@ def datasets(
     if args.scores is not None:
         scored = ScoringBuffer(args.scores).scored()
         index = np.arange(len(scored))
-        held_out = subset(scored, index[1::2])
+        held_out = scored.select(index[1::2])
         return {
             args.scores.parent.name or "run": (
-                subset(scored, index[::2]),
+                scored.select(index[::2]),
                 held_out,
                 held_out.scores,
             )

@@ -52,16 +52,6 @@ def noisy_scores(scores: np.ndarray, teacher: str, noise: str, seed: int) -> np.
     return np.asarray([np.nan if score is None else score for score in given])
 
 
-def subset(scored: ScoredSet, index: np.ndarray, scores: np.ndarray) -> ScoredSet:
-    return ScoredSet(
-        ids=scored.ids[index],
-        states=[scored.states[i] for i in index],
-        actions=[scored.actions[i] for i in index],
-        scores=scores[index],
-        teachers=[scored.teachers[i] for i in index],
-    )
-
-
 def replay(
     scored: ScoredSet,
     exact: np.ndarray,
@@ -96,7 +86,7 @@ def replay(
         if len(train) < 2:
             continue
         for m in models:
-            m.update(subset(scored, train, given), updates, rng)
+            m.update(scored.select(train, given), updates, rng)
         ahead = np.arange(seen, seen + args.ahead)
         states = [scored.states[i] for i in ahead]
         actions = [scored.actions[i] for i in ahead]

@@ -151,9 +151,9 @@ class ImperfectTeacher(Teacher):
             chain = chain[1:]
         else:
             score = self.teacher.score(episode)
-        return self.through(chain, score)
+        return self._through(chain, score)
 
-    def through(self, chain: tuple[Imperfection, ...], score: float | None) -> float | None:
+    def _through(self, chain: tuple[Imperfection, ...], score: float | None) -> float | None:
         """A score through `chain` (score-level imperfections; myopic needs the episode)."""
         for step in chain:
             if score is None:
@@ -168,7 +168,7 @@ class ImperfectTeacher(Teacher):
         (benchmarks/score_replay.py). Refused for myopic, which rescores the episode."""
         if self.chain[0].kind == "myopic":
             raise UserError(f"--teacher-noise {self.spec}: myopic needs the episode, not its score")
-        return self.through(self.chain, score)
+        return self._through(self.chain, score)
 
     def apply(self, step: Imperfection, score: float) -> float | None:
         """One imperfection on one score in [0, 10]."""

@@ -214,3 +214,18 @@ def test_a_sigkill_mid_series_loses_no_committed_score(tmp_path: Path) -> None:
         new_id = buffer.add_trajectory(np.zeros((3, 26)), np.zeros((3, 4)))
         buffer.record_score(new_id, 1.0, "after")
         assert buffer.num_scores_given == len(scored) + 1
+
+
+def test_a_scored_set_selects_trajectories_in_order_with_scores_kept_or_replaced() -> None:
+    from custom_behaviors.reward_learning.scoring_records import ScoredSet
+
+    states = [np.full((2, 3), i, np.float32) for i in range(4)]
+    actions = [np.full((2, 1), -i, np.float32) for i in range(4)]
+    scored = ScoredSet(np.arange(10, 14), states, actions, np.array([1.0, 2, 3, 4]), list("abcd"))
+    picked = scored.select(np.array([3, 1]))
+    assert picked.ids.tolist() == [13, 11] and picked.scores.tolist() == [4.0, 2.0]
+    assert [s[0, 0] for s in picked.states] == [3, 1]
+    assert [a[0, 0] for a in picked.actions] == [-3, -1]
+    assert picked.teachers == ["d", "b"]
+    noisy = scored.select(np.array([0, 2]), scores=np.array([9.0, 8, 7, 6]))
+    assert noisy.scores.tolist() == [9.0, 7.0] and scored.scores.tolist() == [1.0, 2, 3, 4]

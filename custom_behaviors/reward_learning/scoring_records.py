@@ -74,6 +74,18 @@ class ScoredSet(NamedTuple):
     def __len__(self) -> int:
         return int(self.ids.shape[0])
 
+    def select(self, index: np.ndarray, scores: np.ndarray | None = None) -> ScoredSet:
+        """The trajectories at `index`, in that order; `scores`, if given, replaces the scores
+        (one per trajectory of this set, indexed the same way)."""
+        index = np.asarray(index, dtype=np.int64)
+        return ScoredSet(
+            ids=self.ids[index],
+            states=[self.states[i] for i in index],
+            actions=[self.actions[i] for i in index],
+            scores=(self.scores if scores is None else np.asarray(scores, np.float64))[index],
+            teachers=[self.teachers[i] for i in index],
+        )
+
 
 def as_steps(array: np.ndarray, name: str) -> np.ndarray:
     out = np.ascontiguousarray(array, dtype=np.float32)
