@@ -5,6 +5,7 @@ each ranks its own scripted press above random actions and above a press off its
 from __future__ import annotations
 
 import importlib.util
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -119,18 +120,28 @@ def test_scores_and_intents_stay_in_range(env: RobotTaskEnv, name: str) -> None:
             assert 0.0 <= teacher.score(episode) <= 10.0
 
 
-def test_tip_vertical_wide_is_tip_vertical_on_a_wider_scale() -> None:
-    # Session 11's test of the scale against the noise: only full_marks_intent differs, so the
-    # intent (and a --reward true run) and satisfied are tip_vertical's, each score x 0.65/0.25.
+def test_tip_vertical_wide_orders_episodes_as_tip_vertical_on_a_wider_low_end() -> None:
+    # Session 12's test of the scale against the noise: only the score differs, through a
+    # strictly increasing map, so the intent (and a --reward true run), satisfied and the order
+    # of any two episodes are tip_vertical's, while low scores spread.
     from custom_behaviors.teachers.tip_vertical import TipVertical
     from tests.episode_factory import random_wander_episode, side_press_episode, tip_press_episode
 
-    wide, base = load_teacher(f"{TEACHERS / 'tip_vertical_wide.py:TipVerticalWide'}"), TipVertical()
+    path = f"{TEACHERS / 'tip_vertical_wide.py:TipVerticalWide'}"
+    wide, base = load_teacher(path), TipVertical()
     assert wide.name == "tip_vertical_wide" and isinstance(wide, ScriptedTeacher)
     rng = np.random.default_rng(0)
-    for make in (random_wander_episode, side_press_episode, tip_press_episode):
-        episode = make(rng)
+    makers = (random_wander_episode, side_press_episode, tip_press_episode)
+    episodes = [make(rng) for make in makers]
+    for episode in episodes:
         np.testing.assert_array_equal(wide.intent(episode), base.intent(episode))
         assert wide.satisfied(episode) == base.satisfied(episode)
-        expected = min(10.0, base.score(episode) * 0.65 / 0.25)
-        assert wide.score(episode) == pytest.approx(expected)
+        assert 0.0 <= wide.score(episode) <= 10.0
+    base_scores = [base.score(e) for e in episodes]
+    wide_scores = [wide.score(e) for e in episodes]
+    assert np.argsort(base_scores).tolist() == np.argsort(wide_scores).tolist()
+    # The map by hand: 10 ln(1 + 2 s) / ln 21; ends fixed, 1 point -> 3.6, steeper below 3.
+    widen = sys.modules[type(wide).__module__].widen
+    assert widen(0.0) == 0.0 and widen(10.0) == pytest.approx(10.0)
+    assert widen(1.0) == pytest.approx(10 * np.log(3) / np.log(21))
+    assert widen(1.5) - widen(0.5) > 2 * (1.5 - 0.5)
