@@ -20,7 +20,9 @@ combine, e.g. clean+updates20):
 - decay: AdamW with weight decay 0.01 (not a product setting);
 - ensemble3: the mean return of three reward models seeded apart.
 Prints the mean tau over rounds and at three points per variant, over runs x noise seeds.
-`--scale` replays a teacher that scores the same episodes on a wider scale.
+`--scale` replays a teacher that scores the same episodes on a wider scale (linear, clipped);
+`--log-spread K` one whose scale is 10 ln(1 + K s / 10) / ln(1 + K) of the run's score s, which
+keeps the order of every pair (benchmarks/teachers/tip_vertical_wide.py is K = 20).
 """
 
 from __future__ import annotations
@@ -106,7 +108,14 @@ def main() -> None:
         type=float,
         default=1.0,
         help="multiply the exact scores by this, clipped at 10, before the noise: the same "
-        "teacher on a wider scale (benchmarks/teachers/tip_vertical_wide.py is 2.6)",
+        "teacher on a wider scale",
+    )
+    parser.add_argument(
+        "--log-spread",
+        type=float,
+        default=0.0,
+        help="map the exact scores s to 10 ln(1 + K s / 10) / ln(1 + K) before the noise "
+        "(tip_vertical_wide's K = 20); 0: no map",
     )
     parser.add_argument("--variants", default="default,clean,uniform")
     parser.add_argument("--max-scores", type=int, default=150)
@@ -118,6 +127,8 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
+    if args.log_spread < 0 or (args.log_spread and args.scale != 1.0):
+        parser.error("--log-spread K: expected K > 0, and not with --scale")
     variants = args.variants.split(",")
     unknown = sorted({c for v in variants for c in v.split("+")} - set(CHANGES))
     if unknown:
@@ -136,6 +147,8 @@ def main() -> None:
         with ScoringBuffer(run / "scores.sqlite") as buffer:
             scored = buffer.scored()
         exact = np.minimum(scored.scores * args.scale, 10.0)
+        if args.log_spread:
+            exact = 10.0 * np.log1p(args.log_spread * exact / 10.0) / np.log1p(args.log_spread)
         for noise_seed in range(args.first_noise_seed, args.first_noise_seed + args.noise_seeds):
             given = noisy_scores(exact, settings["teacher"], args.noise, seed=noise_seed)
             for variant in variants:
@@ -149,6 +162,7 @@ def main() -> None:
                     f"({time.perf_counter() - started:.0f} s)",
                     flush=True,
                 )
+    scale = f"log-spread {args.log_spread:g}" if args.log_spread else f"x{args.scale:g}"
     marks = sorted({seen for curves in taus.values() for c in curves for seen, _ in c})
     points = [marks[len(marks) // 4], marks[len(marks) // 2], marks[-1]]
     rows = []
@@ -164,7 +178,7 @@ def main() -> None:
         )
     print(
         f"\nKendall tau of r_theta's returns against the exact scores of the next {args.ahead} "
-        f"episodes, noise {args.noise}, scores x{args.scale:g}, {len(args.runs)} runs x "
+        f"episodes, noise {args.noise}, scores {scale}, {len(args.runs)} runs x "
         f"{args.noise_seeds} noise seeds"
     )
     print(format_table(("variant", "mean over rounds", *(f"at {p} scores" for p in points)), rows))
