@@ -18,7 +18,10 @@ combine, e.g. clean+updates20):
 - uniform, hard: uniform pair sampling; hard labels;
 - updates20: 20 Adam steps a round instead of 100;
 - decay: AdamW with weight decay 0.01 (not a product setting);
-- ensemble3: the mean return of three reward models seeded apart.
+- ensemble3: the mean return of three reward models seeded apart;
+- probit: labels P(j > i) = Phi((s_j - s_i) / (sqrt(2) sigma)), sigma = 0.89 (gauss:0.8's),
+  the chance that the exact scores order the pair as the noisy ones do (not a product
+  setting: the replay swaps the reward model's label function).
 Prints the mean tau over rounds and at three points per variant, over runs x noise seeds.
 `--scale` replays a teacher that scores the same episodes on a wider scale (linear, clipped);
 `--log-spread K` one whose scale is 10 ln(1 + K s / 10) / ln(1 + K) of the run's score s, which
@@ -28,14 +31,18 @@ keeps the order of every pair (benchmarks/teachers/tip_vertical_wide.py is K = 2
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import torch
+from scipy import special
 
+from custom_behaviors.reward_learning import reward_model
 from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
@@ -44,7 +51,14 @@ from custom_behaviors.teacher import load_teacher
 from custom_behaviors.teacher_models import ImperfectTeacher
 from custom_behaviors.training.summary import format_table
 
-CHANGES = ("default", "clean", "uniform", "hard", "updates20", "decay", "ensemble3")
+CHANGES = ("default", "clean", "uniform", "hard", "updates20", "decay", "ensemble3", "probit")
+PROBIT_SIGMA = 0.89  # gauss:0.8's standard deviation
+
+
+def probit_label_pairs(scores_i: np.ndarray, scores_j: np.ndarray, *_: object) -> np.ndarray:
+    """(N, 2) labels: P(j > i) if both scores carry Gaussian noise of SD PROBIT_SIGMA."""
+    mu_j = special.ndtr((scores_j - scores_i) / (np.sqrt(2.0) * PROBIT_SIGMA))
+    return np.stack([1.0 - mu_j, mu_j], axis=-1)
 
 
 def noisy_scores(scores: np.ndarray, teacher: str, noise: str, seed: int) -> np.ndarray:
@@ -52,6 +66,20 @@ def noisy_scores(scores: np.ndarray, teacher: str, noise: str, seed: int) -> np.
     imperfect = ImperfectTeacher(load_teacher(teacher), noise, seed=seed)
     given = [imperfect.imperfect(float(score)) for score in scores]
     return np.asarray([np.nan if score is None else score for score in given])
+
+
+@contextlib.contextmanager
+def swapped_labels(probit: bool) -> Iterator[None]:
+    """The reward model's label function as probit_label_pairs while inside, if `probit`."""
+    if not probit:
+        yield
+        return
+    saved = reward_model.label_pairs
+    reward_model.label_pairs = probit_label_pairs
+    try:
+        yield
+    finally:
+        reward_model.label_pairs = saved
 
 
 def replay(
@@ -87,8 +115,9 @@ def replay(
         train = answered[answered < seen]
         if len(train) < 2:
             continue
-        for m in models:
-            m.update(scored.select(train, given), updates, rng)
+        with swapped_labels("probit" in changes):
+            for m in models:
+                m.update(scored.select(train, given), updates, rng)
         ahead = np.arange(seen, seen + args.ahead)
         states = [scored.states[i] for i in ahead]
         actions = [scored.actions[i] for i in ahead]
