@@ -22,7 +22,7 @@ import json
 from pathlib import Path
 
 import numpy as np
-from score_replay import noisy_scores
+from score_replay import log_spread, noisy_scores
 
 from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
@@ -53,8 +53,13 @@ def main() -> None:
     )
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--noise", default="gauss:0.8")
-    parser.add_argument("--log-spread", type=float, default=0.0)
-    parser.add_argument("--noise-seeds", type=int, default=20)
+    parser.add_argument(
+        "--log-spread",
+        type=float,
+        default=0.0,
+        help="map each exact score s to 10 ln(1 + K s / 10) / ln(1 + K) first; 0: no map",
+    )
+    parser.add_argument("--noise-seeds", type=int, default=20, help="noise draws per run")
     args = parser.parse_args()
     if args.log_spread < 0:
         parser.error(f"--log-spread {args.log_spread:g}: expected K > 0 (0: no map)")
@@ -66,7 +71,7 @@ def main() -> None:
         with ScoringBuffer(run / "scores.sqlite") as buffer:
             exact = buffer.scored().scores.astype(np.float64)
         if args.log_spread:
-            exact = 10.0 * np.log1p(args.log_spread * exact / 10.0) / np.log1p(args.log_spread)
+            exact = log_spread(exact, args.log_spread)
         draws = np.array(
             [
                 taus(exact, noisy_scores(exact, settings["teacher"], args.noise, seed=seed))

@@ -61,6 +61,12 @@ def probit_label_pairs(scores_i: np.ndarray, scores_j: np.ndarray, *_: object) -
     return np.stack([1.0 - mu_j, mu_j], axis=-1)
 
 
+def log_spread(scores: np.ndarray, k: float) -> np.ndarray:
+    """Scores s on 0-10 as 10 ln(1 + k s / 10) / ln(1 + k): the same order, the low end spread
+    (benchmarks/teachers/tip_vertical_wide.py's map, k = 20)."""
+    return 10.0 * np.log1p(k * scores / 10.0) / np.log1p(k)
+
+
 def noisy_scores(scores: np.ndarray, teacher: str, noise: str, seed: int) -> np.ndarray:
     """The exact scores through the imperfections, with the product's own noise models."""
     imperfect = ImperfectTeacher(load_teacher(teacher), noise, seed=seed)
@@ -177,7 +183,7 @@ def main() -> None:
             scored = buffer.scored()
         exact = np.minimum(scored.scores * args.scale, 10.0)
         if args.log_spread:
-            exact = 10.0 * np.log1p(args.log_spread * exact / 10.0) / np.log1p(args.log_spread)
+            exact = log_spread(exact, args.log_spread)
         for noise_seed in range(args.first_noise_seed, args.first_noise_seed + args.noise_seeds):
             given = noisy_scores(exact, settings["teacher"], args.noise, seed=noise_seed)
             for variant in variants:
