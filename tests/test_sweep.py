@@ -209,9 +209,15 @@ def test_without_ray_the_sweep_says_how_to_install_it(
 
 
 def table_rows(text: str) -> list[list[str]]:
-    """The report table's setting rows, split into words."""
+    """The setting rows of the first table in `text`, split into words."""
     settings = ("label_mode=", "total_steps=")
-    return [line.split() for line in text.splitlines() if line.startswith(settings)]
+    rows: list[list[str]] = []
+    for line in text.splitlines():
+        if line.startswith(settings):
+            rows.append(line.split())
+        elif rows and not line.strip():
+            break  # the table ended: the per-budget table comes next
+    return rows
 
 
 def fake_trial(path: Path, evals: list[tuple[int, int, float]], finished: bool) -> None:
@@ -275,6 +281,42 @@ def test_the_report_reads_partial_sweeps(
     assert rows["label_mode=adaptive"].startswith("2 of 3 2 of 2 1000 8 (5-10) scores")
     assert main(["sweep-report", str(out), "--target", "1.5"]) == 2
     assert "--target 1.5: expected a fraction in (0, 1]" in capsys.readouterr().err
+
+
+def test_the_report_reads_style_success_at_feedback_budgets(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    for module in (cross_check, report):
+        monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
+    out = tmp_path / "out"
+    spec = parse_spec(
+        {"grid": {"label_mode": ["adaptive", "hard"]}, "seeds": {"values": [0, 1, 2]}}
+    )
+    write_sweep(out, spec, tmp_path / "spec.toml")
+    trials = out / "trials"
+    fake_trial(trials / "label_mode=adaptive-seed0", [(1000, 5, 0.5), (2000, 10, 0.9)], True)
+    fake_trial(trials / "label_mode=adaptive-seed1", [(1000, 10, 1.0), (2000, 15, 1.0)], True)
+    fake_trial(trials / "label_mode=adaptive-seed2", [(1000, 5, 0.0)], False)  # still running
+    fake_trial(trials / "label_mode=hard-seed0", [(1000, 5, 0.2), (2000, 10, 0.95)], False)
+    args = ["sweep-report", str(out), "--cross-episodes", "3", "--at-feedback", "20,5,10"]
+    assert main(args) == 0
+    budgets = capsys.readouterr().out.split("\n\n")[1]
+    assert budgets.splitlines()[0].split() == [
+        "setting",
+        *("at", "5", "feedback"),
+        *("at", "10", "feedback"),
+        *("at", "20", "feedback"),
+    ]
+    rows = {row[0]: " ".join(row[1:]) for row in table_rows(budgets)}
+    # At 5: seed 0's first evaluation, seed 1 had none yet (its first came at 10), the running
+    # seed 2 is there. At 10: the running seed has not used 10. At 20: the finished seeds hold.
+    assert rows["label_mode=adaptive"] == "25% (0-50%) [2] 95% (90-100%) [2] 95% (90-100%) [2]"
+    assert rows["label_mode=hard"] == "20% [1] 95% [1] -"
+
+    assert main(["sweep-report", str(out), "--cross-episodes", "3", "--at-feedback", ""]) == 0
+    assert "at 5 feedback" not in capsys.readouterr().out
+    assert main(["sweep-report", str(out), "--at-feedback", "50,x"]) == 2
+    assert "--at-feedback '50,x': 'x' is not a positive whole number" in capsys.readouterr().err
 
 
 def test_an_archive_keeps_what_the_report_needs_and_counts_as_finished_trials(

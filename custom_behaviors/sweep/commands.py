@@ -11,7 +11,9 @@ from pathlib import Path
 from typing import Any
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.sweep.report import STYLE_TARGET  # imports neither Ray nor matplotlib
+
+# report imports neither Ray nor matplotlib at import
+from custom_behaviors.sweep.report import FEEDBACK_POINTS, STYLE_TARGET
 
 CROSS_EPISODES = 20  # episodes of each finished trial's final model per other teacher
 
@@ -79,9 +81,30 @@ def _add_report_options(parser: argparse.ArgumentParser) -> None:
         "installed teachers, cached in the trial (0: only its own teacher; "
         f"default: {CROSS_EPISODES})",
     )
+    parser.add_argument(
+        "--at-feedback",
+        default=",".join(map(str, FEEDBACK_POINTS)),
+        metavar="N,N,...",
+        help="also tabulate style success at these feedback budgets (scores or answered "
+        "queries; '' for none; default: %(default)s)",
+    )
+
+
+def feedback_points(text: str) -> tuple[int, ...]:
+    """`--at-feedback`'s budgets, in increasing order."""
+    points = []
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        if not item.isdigit() or int(item) < 1:
+            raise UserError(
+                f"--at-feedback {text!r}: {item!r} is not a positive whole number of feedback "
+                "items (expected e.g. 50,100,300)"
+            )
+        points.append(int(item))
+    return tuple(sorted(set(points)))
 
 
 def _check_counts(args: argparse.Namespace) -> None:
+    args.at_feedback = feedback_points(args.at_feedback)
     if args.cross_episodes < 0:
         raise UserError(f"--cross-episodes {args.cross_episodes}: expected 0 or more")
     if not 0.0 < args.target <= 1.0:
@@ -103,7 +126,7 @@ def _sweep(args: argparse.Namespace) -> int:
     check_address(args.address)
     write_sweep(out, spec, args.spec)
     failed = run_sweep(spec.trials(), out, args.address, args.max_concurrent, args.cross_episodes)
-    _print_report(out, args.cross_episodes, args.target)
+    _print_report(out, args.cross_episodes, args.target, args.at_feedback)
     return 1 if failed else 0
 
 
@@ -116,7 +139,7 @@ def _sweep_report(args: argparse.Namespace) -> int:
         import matplotlib  # noqa: F401
     except ImportError:
         raise UserError('sweep-report needs matplotlib: pip install -e ".[sweep]"') from None
-    _print_report(args.dir, args.cross_episodes, args.target)
+    _print_report(args.dir, args.cross_episodes, args.target, args.at_feedback)
     return 0
 
 
@@ -128,9 +151,11 @@ def _sweep_archive(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_report(out: Path, cross_episodes: int, target: float) -> None:
+def _print_report(
+    out: Path, cross_episodes: int, target: float, at_feedback: tuple[int, ...]
+) -> None:
     from custom_behaviors.sweep.report import write_report
 
-    text, report, curves = write_report(out, cross_episodes, target)
+    text, report, curves = write_report(out, cross_episodes, target, at_feedback)
     print(text)
     print(f"\nreport: {report}\ncurves: {curves}")

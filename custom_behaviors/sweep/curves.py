@@ -27,21 +27,35 @@ def _with_feedback(row: dict[str, Any]) -> dict[str, Any]:
     return {**row, "feedback_used": row["scores_used"]}
 
 
+def values_at(
+    runs: Sequence[Sequence[dict[str, Any]]],
+    x_key: str,
+    points: Sequence[float],
+    ended: Sequence[bool] | None = None,
+) -> np.ndarray:
+    """Style success of each seed (rows) at each of `points` (columns): its latest evaluation
+    at or before the point; NaN before its first, and past its last unless `ended[i]`."""
+    runs = [[_with_feedback(row) for row in rows] for rows in runs]
+    points = np.asarray(points, dtype=float)
+    values = np.full((len(runs), len(points)), np.nan)
+    for index, rows in enumerate(runs):
+        order = np.argsort([row[x_key] for row in rows], kind="stable")  # ties: the later row
+        x = np.array([rows[i][x_key] for i in order], dtype=float)
+        y = np.array([rows[i]["style_success"] for i in order], dtype=float)
+        latest = np.searchsorted(x, points, side="right") - 1
+        inside = (latest >= 0) & ((points <= x[-1]) | bool(ended is not None and ended[index]))
+        values[index, inside] = y[latest[inside]]
+    return values
+
+
 def seed_band(
     runs: Sequence[Sequence[dict[str, Any]]], x_key: str, ended: Sequence[bool] | None = None
 ) -> tuple[np.ndarray, ...]:
     """x, median, min and max of style success over seeds (NaN where no seed has a value);
     `ended[i]`: seed i finished, so its last value holds to the end of the axis."""
-    runs = [[_with_feedback(row) for row in rows] for rows in runs]
-    xs = np.unique(np.concatenate([[row[x_key] for row in rows] for rows in runs]))
-    values = np.full((len(runs), len(xs)), np.nan)
-    for index, rows in enumerate(runs):
-        order = np.argsort([row[x_key] for row in rows], kind="stable")  # ties: the later row
-        x = np.array([rows[i][x_key] for i in order], dtype=float)
-        y = np.array([rows[i]["style_success"] for i in order], dtype=float)
-        latest = np.searchsorted(x, xs, side="right") - 1
-        inside = (latest >= 0) & ((xs <= x[-1]) | bool(ended is not None and ended[index]))
-        values[index, inside] = y[latest[inside]]
+    rows_with_x = [[_with_feedback(row) for row in rows] for rows in runs]
+    xs = np.unique(np.concatenate([[row[x_key] for row in rows] for rows in rows_with_x]))
+    values = values_at(runs, x_key, xs, ended)
     with np.errstate(all="ignore"):
         counted = ~np.all(np.isnan(values), axis=0)
         values = values[:, counted]

@@ -15,12 +15,16 @@ from typing import Any
 import numpy as np
 
 from custom_behaviors.sweep.cross_check import cross_style_success, installed_teachers
+from custom_behaviors.sweep.curves import values_at
 from custom_behaviors.sweep.out_folder import read_trials
 from custom_behaviors.sweep.trial import is_finished, trial_path
 from custom_behaviors.training.run_directory import RunDirectory
 from custom_behaviors.training.summary import format_table
 
 STYLE_TARGET = 0.9  # "reached the style" by default: at least 90% style success in an evaluation
+# Feedback budgets at which the report reads each seed's style success: issue 14's comparison of
+# scores and preferences reads 50, 100 and 300 items.
+FEEDBACK_POINTS = (50, 100, 300)
 REPORT_FILE, CURVES_FILE = "report.txt", "curves.png"
 
 
@@ -123,10 +127,28 @@ def table(results: Sequence[SettingResult], target: float = STYLE_TARGET) -> str
     return format_table(header, rows)
 
 
+def feedback_table(results: Sequence[SettingResult], points: Sequence[int]) -> str:
+    """Style success per setting at each feedback budget in `points`, read as the curves are:
+    each seed's latest evaluation at or before that much feedback used."""
+    header = ("setting", *[f"at {point} feedback" for point in points])
+    rows = []
+    for r in results:
+        values = values_at(r.evaluations, "feedback_used", points, r.ended)
+        cells = []
+        for column in values.T:
+            seeds = [float(v) for v in column if not np.isnan(v)]
+            cells.append(f"{spread(seeds, percent=True)} [{len(seeds)}]" if seeds else "-")
+        rows.append((r.name, *cells))
+    return format_table(header, rows)
+
+
 def write_report(
-    out: Path, cross_episodes: int, target: float = STYLE_TARGET
+    out: Path,
+    cross_episodes: int,
+    target: float = STYLE_TARGET,
+    feedback_points: Sequence[int] = FEEDBACK_POINTS,
 ) -> tuple[str, Path, Path]:
-    """Write OUT/report.txt and OUT/curves.png; returns the table and the two paths."""
+    """Write OUT/report.txt and OUT/curves.png; returns the tables and the two paths."""
     from custom_behaviors.sweep.curves import plot_curves
 
     results = collect(out, cross_episodes, target)
@@ -139,8 +161,17 @@ def write_report(
         "teacher T, over finished seeds (its own teacher: the run's final evaluation; the "
         f"others: {cross_episodes} episodes)"
     )
+    if feedback_points:
+        text += "\n\n" + feedback_table(results, feedback_points)
+        note += (
+            "\n\nat N feedback: style success at each seed's latest evaluation with at most N "
+            "feedback items used, median (min-max) [seeds counted]; a seed still running is "
+            "counted once it has used N, a finished one that used fewer keeps its final value"
+        )
     report, curves = Path(out) / REPORT_FILE, Path(out) / CURVES_FILE
-    report.write_text(f"{text}\n\n{textwrap.fill(note, 100)}\n")
+    report.write_text(
+        f"{text}\n\n" + "\n\n".join(textwrap.fill(part, 100) for part in note.split("\n\n")) + "\n"
+    )
     plot_curves(
         {r.name: r.evaluations for r in results}, curves, {r.name: r.ended for r in results}
     )
