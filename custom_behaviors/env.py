@@ -75,6 +75,11 @@ class RobotTaskEnv(gym.Env):
         )
         self._steps = 0
 
+    @property
+    def elapsed_steps(self) -> int:
+        """Control steps taken since the last reset."""
+        return self._steps
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:

@@ -31,6 +31,9 @@ HOVER_HEIGHT = 0.03  # m: the hover holds the fingertips this far above the cap'
 SLOW_SPEED = 0.25  # the slow press's actions are this fraction of the normal press's
 TILT_READY = np.radians(1.0)  # a tilted press descends once within this of its tilt
 TILT_SWEEP_DEG = (15.0, 30.0, 45.0, 60.0, 75.0)  # tilt 0 is the tip_vertical style group
+# The late presses hold still at the start pose for this fraction of the episode, then press:
+# a learning policy's first presses in a style come late like these, or brief.
+LATE_START_FRACTION = 0.75
 RANDOM_MIN_EPISODES = 10  # 45 pairs: enough to tell how many of them a teacher's scores tie
 
 Policy = Callable[[RobotTaskEnv, dict[str, Any]], np.ndarray]
@@ -95,6 +98,32 @@ def hover(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
     return np.append(translation, turn).astype(np.float32)
 
 
+def late(policy: Policy, start_fraction: float = LATE_START_FRACTION) -> Policy:
+    """`policy`, after holding still (zero actions) for `start_fraction` of the episode."""
+
+    def delayed(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
+        if env.elapsed_steps < start_fraction * env.episode_length:
+            return np.zeros(env.action_space.shape, dtype=np.float32)
+        return policy(env, info)
+
+    return delayed
+
+
+def brief(policy: Policy) -> Policy:
+    """`policy` until the button first registers a press, then the vertical hover above the cap:
+    press and lift."""
+    pressed_in: list[int] = []  # the episode's first step (its elapsed steps) with a press
+
+    def press_and_lift(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
+        if env.elapsed_steps == 0:
+            pressed_in.clear()  # a new episode
+        if info["is_success"] and not pressed_in:
+            pressed_in.append(env.elapsed_steps)
+        return hover(env, info) if pressed_in else policy(env, info)
+
+    return press_and_lift
+
+
 def random_actions(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
     """Uniform random actions from the env's action space (seeded by `run_episode`)."""
     return env.action_space.sample()
@@ -153,6 +182,22 @@ REFERENCE_GROUPS: tuple[ReferenceGroup, ...] = (
     ),
     ReferenceGroup(
         "hard press", "vertical tip press past the stop, ~190 N", fingertip_press(push=HARD_PUSH)
+    ),
+    ReferenceGroup(
+        "late tip press",
+        f"vertical tip press begun {LATE_START_FRACTION:.0%} into the episode",
+        late(tip_press),
+    ),
+    ReferenceGroup(
+        "brief tip press", "vertical tip press, lifted to a hover once pressed", brief(tip_press)
+    ),
+    ReferenceGroup(
+        "brief side press", "side_press's press, lifted to a hover once pressed", brief(side_press)
+    ),
+    ReferenceGroup(
+        "late side press",
+        f"side_press's press begun {LATE_START_FRACTION:.0%} into the episode",
+        late(side_press),
     ),
     ReferenceGroup("hover", f"tips held {HOVER_HEIGHT * 100:g} cm above the cap", hover),
 )

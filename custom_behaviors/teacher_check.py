@@ -11,6 +11,10 @@ full 10, how many satisfied the teacher, and the group's rank by median score. T
   such episodes, gives the reward model next to nothing to learn from;
 - SATURATED_GROUPS or more groups at a median of a full 10: the teacher cannot rank them, and a
   full 10 on a group that never satisfies it cannot tell the style from a near miss;
+- episodes in the style (most of a group satisfied) that score no more than a group never in
+  the style, give or take the equality band: the late and brief presses stand for a learning
+  policy's first presses, and a teacher that ranks a hover or a near miss with them or above
+  teaches the miss;
 - a `satisfied` that no reference episode reaches;
 - a teacher that raises, or gives a score that is not a number in [0, 10] or None (reported
   with the teacher, the group and the error; the check goes on).
@@ -222,9 +226,40 @@ def check_warnings(results: Sequence[GroupScores], random_group: str = "random")
             f"full marks without the style: {', '.join(unsatisfied)} scored a full 10 but never "
             f"satisfied the teacher: its scores cannot tell these episodes from its style"
         )
+    outscored = _style_outscored(results)
+    if outscored:
+        warnings.append(
+            f"the style does not outscore near misses: {'; '.join(outscored)}. Labels tie or "
+            f"prefer the miss for such pairs (scores closer than {EQUALITY_BAND:g} tie), so they "
+            f"teach the miss; a learning policy's first episodes in the style are late or brief "
+            f"like these. Give the style credit that does not shrink with how late it comes or "
+            f"how long it is held (e.g. a floor for satisfied episodes)"
+        )
     if not any(r.satisfied for r in results):
         warnings.append(
             "satisfied() is true for no reference episode: style success would read 0 and "
             "training would never stop early; check that your style is reachable"
         )
     return warnings
+
+
+def _style_outscored(results: Sequence[GroupScores], listed: int = 3) -> list[str]:
+    """One entry per group mostly in the style (most episodes satisfied, median below a full
+    10) that a group never in the style matches or beats at the median: "late tip press (2.86,
+    3/3 satisfied) <= hover (3.79), ...", the `listed` highest such misses named. Two full 10s
+    are left to the saturation warning."""
+    scored = [r for r in results if r.median is not None]
+    misses = sorted((r for r in scored if not r.satisfied), key=lambda r: -r.median)
+    entries = []
+    for r in scored:
+        if 2 * r.satisfied <= r.episodes or r.median >= SCORE_MAX:
+            continue
+        above = [m for m in misses if m.median > r.median - EQUALITY_BAND]
+        if above:
+            named = ", ".join(f"{m.group.name} ({m.median:.2f})" for m in above[:listed])
+            more = f" and {len(above) - listed} more" if len(above) > listed else ""
+            entries.append(
+                f"{r.group.name} ({r.median:.2f}, {r.satisfied}/{r.episodes} satisfied) <= "
+                f"{named}{more}"
+            )
+    return entries

@@ -22,8 +22,9 @@ def add_check_teacher_command(subparsers: Any) -> None:
         "where it cannot teach",
         description="Runs seeded reference episodes in the default env (random actions, the "
         "built-in styles' presses, fingertip presses at tilts 15-75 degrees, slow, light and "
-        "hard presses, a hover above the cap), scores them with the teacher and prints, per "
-        "group, the score spread, full 10s, satisfied and the rank by median; then warnings. "
+        "hard presses, late and brief presses of each style, a hover above the cap), scores "
+        "them with the teacher and prints, per group, the score spread, full 10s, satisfied "
+        "and the rank by median; then warnings. "
         "Exits 0 with warnings, 2 if the teacher cannot be loaded.",
     )
     parser.add_argument(

@@ -12,14 +12,19 @@ from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.reference_episodes import (
     HARD_PUSH,
     HOVER_HEIGHT,
+    LATE_START_FRACTION,
     LIGHT_PUSH,
     REFERENCE_GROUPS,
     SLOW_SPEED,
+    Policy,
+    brief,
     fingertip_press,
     hover,
+    late,
     panda_tilt,
     reference_episodes,
     run_episode,
+    side_press,
     tip_press,
 )
 
@@ -50,6 +55,31 @@ def test_a_slow_press_presses_later(env: RobotTaskEnv) -> None:
     slow = run_episode(env, fingertip_press(speed=SLOW_SPEED), seed=2)
     normal = run_episode(env, tip_press, seed=2)
     assert slow.success and np.argmax(slow.is_success) > 2 * np.argmax(normal.is_success)
+
+
+@pytest.mark.parametrize("policy", [tip_press, side_press], ids=["tip", "side"])
+def test_a_late_press_holds_still_then_presses(env: RobotTaskEnv, policy: Policy) -> None:
+    episode = run_episode(env, late(policy), seed=4)
+    start = int(LATE_START_FRACTION * env.episode_length)
+    # Still for the first `start` steps (the arm settles by a hair under zero actions) ...
+    assert np.ptp(episode.fingertip_position[:start], axis=0).max() < 0.005
+    # ... then a press, later than the same press from the start.
+    pressed = np.flatnonzero(episode.is_success)
+    assert pressed.size > 0 and pressed[0] > start
+    assert pressed[0] - start <= np.argmax(run_episode(env, policy, seed=4).is_success) + 2
+
+
+def test_a_brief_press_presses_then_lifts_to_a_hover(env: RobotTaskEnv) -> None:
+    episode = run_episode(env, brief(tip_press), seed=4)
+    assert episode.success and episode.is_success.sum() < 5
+    assert not touching(episode)[-20:].any()
+    height = episode.fingertip_position[-10:, 2] - episode.button_position[-10:, 2]
+    np.testing.assert_allclose(height, HOVER_HEIGHT, atol=0.005)
+    again = run_episode(env, brief(tip_press), seed=4)  # the same policy object twice, too
+    policy = brief(tip_press)
+    first, second = (run_episode(env, policy, seed=4) for _ in range(2))
+    np.testing.assert_array_equal(first.observations, again.observations)
+    np.testing.assert_array_equal(second.observations, again.observations)
 
 
 def test_the_hover_stays_above_the_cap_and_never_touches(env: RobotTaskEnv) -> None:

@@ -112,6 +112,32 @@ def test_saturation_and_an_unreachable_satisfied_are_warned(few: dict) -> None:
     assert any(w.startswith("satisfied() is true for no reference episode") for w in warnings)
 
 
+class PressFloor(Teacher):
+    name = "press_floor"
+    description = "any press a 10, anything else a 1"
+
+    def score(self, episode: EpisodeRecord) -> float:
+        return 10.0 if episode.success else 1.0
+
+
+def test_a_style_scored_below_a_near_miss_is_warned_about() -> None:
+    """tip_vertical pays its press per step held, so a press begun late scores below a hover
+    held all episode (measured: 2.86 against 3.79); a teacher that gives any press a 10 is
+    not warned."""
+    groups = [GROUPS[name] for name in ("late tip press", "brief tip press", "hover")]
+    by_group = run_references(groups, episodes=1, seed=0, show_progress=False)
+    warning = next(
+        w
+        for w in check_warnings(score_references(load_teacher("tip_vertical"), by_group))
+        if w.startswith("the style does not outscore near misses")
+    )
+    assert "late tip press (" in warning and "1/1 satisfied) <= hover (3.7" in warning
+    assert "brief tip press" not in warning  # 4.0 clears the hover by more than the band
+    assert not any(
+        "near misses" in w for w in check_warnings(score_references(PressFloor(), by_group))
+    )
+
+
 def test_the_check_is_deterministic_by_seed() -> None:
     group = dataclasses.replace(GROUPS["random"], min_episodes=2)
     teacher = load_teacher("tip_vertical")
