@@ -145,3 +145,30 @@ def test_tip_vertical_wide_orders_episodes_as_tip_vertical_on_a_wider_low_end() 
     assert widen(0.0) == 0.0 and widen(10.0) == pytest.approx(10.0)
     assert widen(1.0) == pytest.approx(10 * np.log(3) / np.log(21))
     assert widen(1.5) - widen(0.5) > 2 * (1.5 - 0.5)
+
+
+def test_tip_vertical_style_first_scores_every_episode_in_the_style_above_every_miss(
+    env: RobotTaskEnv,
+) -> None:
+    # tip_vertical pays for the time pressed, so its late and brief presses in the style score
+    # at or below a hover; this teacher lifts the style onto 5-10 and caps the rest at 4.5.
+    from custom_behaviors.reference_episodes import brief, hover, late
+    from custom_behaviors.teachers.tip_vertical import TipVertical
+
+    path = f"{TEACHERS / 'tip_vertical_style_first.py:TipVerticalStyleFirst'}"
+    first, base = load_teacher(path), TipVertical()
+    assert first.name == "tip_vertical_style_first" and isinstance(first, ScriptedTeacher)
+    in_style = [run_episode(env, p, seed=0) for p in (tip_press, late(tip_press), brief(tip_press))]
+    misses = [run_episode(env, p, seed=0) for p in (hover, fingertip_press(30.0), random_actions)]
+    for episode in in_style + misses:
+        np.testing.assert_array_equal(first.intent(episode), base.intent(episode))
+        assert first.satisfied(episode) == base.satisfied(episode)
+    assert all(base.satisfied(e) for e in in_style) and not any(base.satisfied(e) for e in misses)
+    style_scores = [first.score(e) for e in in_style]
+    assert base.score(in_style[1]) < base.score(misses[0])  # tip_vertical: late press < hover
+    assert min(style_scores) >= 5.0 > 4.5 >= max(first.score(e) for e in misses)
+    # By hand: 5 + s / 2 in the style, s (up to 4.5) otherwise, s being tip_vertical's score.
+    for episode, score in zip(in_style, style_scores, strict=True):
+        assert score == pytest.approx(5.0 + base.score(episode) / 2)
+    assert first.score(misses[0]) == pytest.approx(base.score(misses[0]))  # the hover, 3.8
+    assert base.score(misses[1]) == 10.0 and first.score(misses[1]) == 4.5  # tilted 30 degrees
