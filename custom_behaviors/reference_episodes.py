@@ -112,14 +112,11 @@ def late(policy: Policy, start_fraction: float = LATE_START_FRACTION) -> Policy:
 def brief(policy: Policy) -> Policy:
     """`policy` until the button first registers a press, then the vertical hover above the cap:
     press and lift."""
-    pressed_in: list[int] = []  # the episode's first step (its elapsed steps) with a press
+    pressed = [False]  # this episode has registered a press (reset at its first step)
 
     def press_and_lift(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
-        if env.elapsed_steps == 0:
-            pressed_in.clear()  # a new episode
-        if info["is_success"] and not pressed_in:
-            pressed_in.append(env.elapsed_steps)
-        return hover(env, info) if pressed_in else policy(env, info)
+        pressed[0] = bool(info["is_success"]) or (pressed[0] and env.elapsed_steps > 0)
+        return hover(env, info) if pressed[0] else policy(env, info)
 
     return press_and_lift
 

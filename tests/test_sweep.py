@@ -244,9 +244,10 @@ def fake_trial(path: Path, evals: list[tuple[int, int, float]], finished: bool) 
         )
 
 
-def test_the_report_reads_partial_sweeps(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
-) -> None:
+@pytest.fixture
+def partial_sweep(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A label-mode sweep cut short: adaptive seeds 0-1 finished, seed 2 running; hard seed 0
+    running, past the target already, seeds 1-2 not begun. (env steps, scores, style) rows."""
     for module in (cross_check, report):  # the teachers the fake caches cover
         monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
     out = tmp_path / "out"
@@ -256,9 +257,15 @@ def test_the_report_reads_partial_sweeps(
     trials = out / "trials"
     fake_trial(trials / "label_mode=adaptive-seed0", [(1000, 5, 0.5), (2000, 10, 0.9)], True)
     fake_trial(trials / "label_mode=adaptive-seed1", [(1000, 10, 1.0), (2000, 15, 1.0)], True)
-    fake_trial(trials / "label_mode=adaptive-seed2", [(1000, 5, 0.0)], False)  # still running
-    # Still running, past the target already; seeds 1 and 2 not begun.
+    fake_trial(trials / "label_mode=adaptive-seed2", [(1000, 5, 0.0)], False)
     fake_trial(trials / "label_mode=hard-seed0", [(1000, 5, 0.2), (2000, 10, 0.95)], False)
+    return out
+
+
+def test_the_report_reads_partial_sweeps(
+    partial_sweep: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = partial_sweep
     assert main(["sweep-report", str(out), "--cross-episodes", "3"]) == 0
     text = capsys.readouterr().out
     rows = {row[0]: " ".join(row[1:]) for row in table_rows(text)}
@@ -284,20 +291,9 @@ def test_the_report_reads_partial_sweeps(
 
 
 def test_the_report_reads_style_success_at_feedback_budgets(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+    partial_sweep: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    for module in (cross_check, report):
-        monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
-    out = tmp_path / "out"
-    spec = parse_spec(
-        {"grid": {"label_mode": ["adaptive", "hard"]}, "seeds": {"values": [0, 1, 2]}}
-    )
-    write_sweep(out, spec, tmp_path / "spec.toml")
-    trials = out / "trials"
-    fake_trial(trials / "label_mode=adaptive-seed0", [(1000, 5, 0.5), (2000, 10, 0.9)], True)
-    fake_trial(trials / "label_mode=adaptive-seed1", [(1000, 10, 1.0), (2000, 15, 1.0)], True)
-    fake_trial(trials / "label_mode=adaptive-seed2", [(1000, 5, 0.0)], False)  # still running
-    fake_trial(trials / "label_mode=hard-seed0", [(1000, 5, 0.2), (2000, 10, 0.95)], False)
+    out = partial_sweep
     args = ["sweep-report", str(out), "--cross-episodes", "3", "--at-feedback", "20,5,10"]
     assert main(args) == 0
     budgets = capsys.readouterr().out.split("\n\n")[1]

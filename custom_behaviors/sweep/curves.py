@@ -53,8 +53,7 @@ def seed_band(
 ) -> tuple[np.ndarray, ...]:
     """x, median, min and max of style success over seeds (NaN where no seed has a value);
     `ended[i]`: seed i finished, so its last value holds to the end of the axis."""
-    rows_with_x = [[_with_feedback(row) for row in rows] for rows in runs]
-    xs = np.unique(np.concatenate([[row[x_key] for row in rows] for rows in rows_with_x]))
+    xs = np.unique(np.concatenate([[_with_feedback(row)[x_key] for row in rows] for rows in runs]))
     values = values_at(runs, x_key, xs, ended)
     with np.errstate(all="ignore"):
         counted = ~np.all(np.isnan(values), axis=0)
