@@ -165,7 +165,9 @@ def test_bf16_training_learns_as_fp32_does_and_keeps_fp32_weights(
     fidelity = {}
     for precision in ("fp32", "bf16"):
         config = replace(SMALL, label_mode="hard", precision=precision)
-        fidelity[precision], stats = train_and_judge(problem, problem.scores, config, 300)
+        # 100 steps: on a CPU without native bf16 (AMD Zen 2) each bf16 step is emulated and
+        # ~10x an fp32 one; both reach tau 0.925 here, as at 300 steps (0.940).
+        fidelity[precision], stats = train_and_judge(problem, problem.scores, config, 100)
         assert np.isfinite(stats["loss"])
     # benchmarks/reward_precision.py measured the paper's 3 x 256 net within 0.005 of fp32 on
     # this problem; 0.03 leaves room for this small net's own rounding and for other CPUs.
