@@ -144,13 +144,58 @@ def run_episode(env: RobotTaskEnv, policy: Policy, seed: int) -> EpisodeRecord:
 @dataclass(frozen=True)
 class ReferenceGroup:
     """A kind of reference episode: its name in tables, one line on what it does, its policy,
-    and the fewest episodes of it a set holds."""
+    the fewest episodes of it a set holds, and the group it is a late or brief version of."""
 
     name: str
     description: str
     policy: Policy
     min_episodes: int = 1
+    variant_of: str | None = None
 
+
+def late_group(group: ReferenceGroup, name: str | None = None) -> ReferenceGroup:
+    """`group`'s press begun LATE_START_FRACTION into the episode."""
+    return ReferenceGroup(
+        name or f"late {group.name}",
+        f"{group.name}, begun {LATE_START_FRACTION:.0%} into the episode",
+        late(group.policy),
+        variant_of=group.name,
+    )
+
+
+def brief_group(group: ReferenceGroup, name: str | None = None) -> ReferenceGroup:
+    """`group`'s press, lifted to the hover once the button registers it."""
+    return ReferenceGroup(
+        name or f"brief {group.name}",
+        f"{group.name}, lifted to a hover once pressed",
+        brief(group.policy),
+        variant_of=group.name,
+    )
+
+
+def style_variants(
+    groups: Sequence[ReferenceGroup], styles: Sequence[str]
+) -> tuple[ReferenceGroup, ...]:
+    """Late and brief versions of a teacher's style among `groups`, where it has none yet.
+
+    `styles` names the groups in the style, best first. If one of them already has variants
+    in `groups` (the built-in styles' presses do), nothing is added; otherwise the first one
+    that is not itself a variant gets them: a plugin style's near misses, one pair, so that a
+    style every press satisfies does not double the set.
+    """
+    by_name = {group.name: group for group in groups}
+    varied = {group.variant_of for group in groups}
+    in_style = [by_name[name] for name in styles if name in by_name]
+    if any(group.name in varied for group in in_style):
+        return ()
+    for group in in_style:
+        if group.variant_of is None:
+            return (late_group(group), brief_group(group))
+    return ()
+
+
+_TIP_STYLE = ReferenceGroup("tip_vertical style", "tips straight down, gripper vertical", tip_press)
+_SIDE_STYLE = ReferenceGroup("side_press style", "fingers' underside, gripper flat", side_press)
 
 REFERENCE_GROUPS: tuple[ReferenceGroup, ...] = (
     ReferenceGroup(
@@ -159,8 +204,8 @@ REFERENCE_GROUPS: tuple[ReferenceGroup, ...] = (
         random_actions,
         min_episodes=RANDOM_MIN_EPISODES,
     ),
-    ReferenceGroup("tip_vertical style", "tips straight down, gripper vertical", tip_press),
-    ReferenceGroup("side_press style", "fingers' underside, gripper flat", side_press),
+    _TIP_STYLE,
+    _SIDE_STYLE,
     *(
         ReferenceGroup(
             f"tips tilt {tilt:g}", f"tip press, gripper tilted {tilt:g} deg", fingertip_press(tilt)
@@ -180,22 +225,10 @@ REFERENCE_GROUPS: tuple[ReferenceGroup, ...] = (
     ReferenceGroup(
         "hard press", "vertical tip press past the stop, ~190 N", fingertip_press(push=HARD_PUSH)
     ),
-    ReferenceGroup(
-        "late tip press",
-        f"vertical tip press begun {LATE_START_FRACTION:.0%} into the episode",
-        late(tip_press),
-    ),
-    ReferenceGroup(
-        "brief tip press", "vertical tip press, lifted to a hover once pressed", brief(tip_press)
-    ),
-    ReferenceGroup(
-        "brief side press", "side_press's press, lifted to a hover once pressed", brief(side_press)
-    ),
-    ReferenceGroup(
-        "late side press",
-        f"side_press's press begun {LATE_START_FRACTION:.0%} into the episode",
-        late(side_press),
-    ),
+    late_group(_TIP_STYLE, "late tip press"),
+    brief_group(_TIP_STYLE, "brief tip press"),
+    brief_group(_SIDE_STYLE, "brief side press"),
+    late_group(_SIDE_STYLE, "late side press"),
     ReferenceGroup("hover", f"tips held {HOVER_HEIGHT * 100:g} cm above the cap", hover),
 )
 

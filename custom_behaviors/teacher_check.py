@@ -14,7 +14,8 @@ full 10, how many satisfied the teacher, and the group's rank by median score. T
 - episodes in the style (most of a group satisfied) that score no more than a group never in
   the style, give or take the equality band: the late and brief presses stand for a learning
   policy's first presses, and a teacher that ranks a hover or a near miss with them or above
-  teaches the miss;
+  teaches the miss. `check_references` adds late and brief versions of whichever reference
+  group is the teacher's style, so a plugin style is checked as the built-in ones are;
 - a `satisfied` that no reference episode reaches;
 - a teacher that raises, or gives a score that is not a number in [0, 10] or None (reported
   with the teacher, the group and the error; the check goes on).
@@ -33,7 +34,11 @@ from tqdm import tqdm
 from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
-from custom_behaviors.reference_episodes import ReferenceGroup, reference_episodes
+from custom_behaviors.reference_episodes import (
+    ReferenceGroup,
+    reference_episodes,
+    style_variants,
+)
 from custom_behaviors.reward_learning.labels import LabelConstants
 from custom_behaviors.teacher import SCORE_MAX, Teacher, validate_score
 
@@ -138,6 +143,29 @@ def score_references(
                 scores.append(score)
         results.append(GroupScores(group, len(episodes), tuple(scores), satisfied, tuple(problems)))
     return results
+
+
+def check_references(
+    teacher: Teacher,
+    groups: Sequence[ReferenceGroup],
+    episodes: int,
+    seed: int,
+    show_progress: bool = True,
+) -> tuple[dict[ReferenceGroup, list[EpisodeRecord]], list[GroupScores]]:
+    """Run and score `groups`, then late and brief versions of the teacher's best-scoring
+    group mostly in its style, unless a group in its style has them already (the built-in
+    styles' presses do): the near-miss warning then reaches a plugin style too. The episodes
+    by group and the scores, the variants last."""
+    by_group = run_references(groups, episodes, seed, show_progress)
+    results = score_references(teacher, by_group)
+    in_style = [r for r in results if 2 * r.satisfied > r.episodes and r.median is not None]
+    styles = [r.group.name for r in sorted(in_style, key=lambda r: -r.median)]
+    variants = style_variants(groups, styles)
+    if variants:
+        more = run_references(variants, episodes, seed, show_progress)
+        by_group.update(more)
+        results += score_references(teacher, more)
+    return by_group, results
 
 
 def ranks(results: Sequence[GroupScores]) -> dict[str, int]:

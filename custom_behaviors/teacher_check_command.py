@@ -22,7 +22,8 @@ def add_check_teacher_command(subparsers: Any) -> None:
         "where it cannot teach",
         description="Runs seeded reference episodes in the default env (random actions, the "
         "built-in styles' presses, fingertip presses at tilts 15-75 degrees, slow, light and "
-        "hard presses, late and brief presses of each style, a hover above the cap), scores "
+        "hard presses, late and brief presses of each built-in style and of whichever other "
+        "group the teacher's style is, a hover above the cap), scores "
         "them with the teacher and prints, per group, the score spread, full 10s, satisfied "
         "and the rank by median; then warnings. "
         "Exits 0 with warnings, 2 if the teacher cannot be loaded.",
@@ -62,10 +63,9 @@ def _check_teacher(args: argparse.Namespace) -> int:
         raise UserError(f"--episodes must be at least 1, got {args.episodes}")
     teacher = load_teacher(args.spec)  # UserError (exit 2) if it cannot be loaded
     make_imperfect(teacher, args.teacher_noise, args.seed)  # a bad spec: refused before the run
-    by_group = teacher_check.run_references(
-        REFERENCE_GROUPS, args.episodes, args.seed, show_progress=not args.quiet
+    by_group, results = teacher_check.check_references(
+        teacher, REFERENCE_GROUPS, args.episodes, args.seed, show_progress=not args.quiet
     )
-    results = teacher_check.score_references(teacher, by_group)
     last_seed = args.seed + args.episodes - 1
     seeds = str(args.seed) if last_seed == args.seed else f"{args.seed}-{last_seed}"
     print(f"teacher {teacher.name!r}: {teacher.description}")

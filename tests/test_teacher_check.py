@@ -10,9 +10,10 @@ import pytest
 from custom_behaviors import reference_episodes
 from custom_behaviors.cli import main
 from custom_behaviors.episode import EpisodeRecord
-from custom_behaviors.reference_episodes import REFERENCE_GROUPS, ReferenceGroup
+from custom_behaviors.reference_episodes import REFERENCE_GROUPS, ReferenceGroup, style_variants
 from custom_behaviors.teacher import Teacher, load_teacher
 from custom_behaviors.teacher_check import (
+    check_references,
     check_table,
     check_warnings,
     rank_order,
@@ -21,6 +22,8 @@ from custom_behaviors.teacher_check import (
     score_references,
 )
 from tests.test_readme_teacher_example import _example_teacher
+
+BENCHMARK_TEACHERS = Path(__file__).resolve().parents[1] / "benchmarks" / "teachers"
 
 GROUPS = {group.name: group for group in REFERENCE_GROUPS}
 # A small set for the fast tests: 4 random episodes instead of 10, one of each other group.
@@ -118,6 +121,32 @@ class PressFloor(Teacher):
 
     def score(self, episode: EpisodeRecord) -> float:
         return 10.0 if episode.success else 1.0
+
+
+def test_only_a_style_without_late_and_brief_presses_gets_them() -> None:
+    named = ["tips tilt 60", "tips tilt 45"]
+    late, brief = style_variants(REFERENCE_GROUPS, named)  # the best-scoring style group only
+    assert (late.name, brief.name) == ("late tips tilt 60", "brief tips tilt 60")
+    assert late.variant_of == brief.variant_of == "tips tilt 60"
+    # tip_vertical's press has its late and brief groups already, and a variant gets none.
+    assert style_variants(REFERENCE_GROUPS, ["tips tilt 60", "tip_vertical style"]) == ()
+    assert style_variants(REFERENCE_GROUPS, ["late tip press"]) == ()
+    assert style_variants(REFERENCE_GROUPS, []) == ()
+
+
+def test_a_plugin_style_is_checked_against_its_own_late_press() -> None:
+    """TiltedTip60 pays its press per step held too: a tilt-60 press begun late still
+    satisfies it but scores below a tilt-45 press that never does (measured: 1.89 and 5.23)."""
+    teacher = load_teacher(f"{BENCHMARK_TEACHERS / 'tilted_tip_60.py'}:TiltedTip60")
+    groups = [GROUPS[name] for name in ("tips tilt 60", "tips tilt 45", "hover")]
+    by_group, results = check_references(teacher, groups, episodes=1, seed=0, show_progress=False)
+    names = [r.group.name for r in results]
+    assert names == [*(g.name for g in groups), "late tips tilt 60", "brief tips tilt 60"]
+    assert [g.name for g in by_group] == names
+    late = results[3]
+    assert late.satisfied == 1 and late.median < results[1].median
+    warning = next(w for w in check_warnings(results) if "near misses" in w)
+    assert "late tips tilt 60 (" in warning and "<= tips tilt 45 (" in warning
 
 
 def test_a_style_scored_below_a_near_miss_is_warned_about() -> None:
