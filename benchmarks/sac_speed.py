@@ -55,12 +55,35 @@ def bf16_matmuls() -> Iterator[None]:
         matmul.fp32_precision = before
 
 
+def crossq() -> type[OffPolicyAlgorithm]:
+    """sb3-contrib's CrossQ (Bhatt et al. 2024): no target networks, batch norm in the critic,
+    a 1024-wide critic and actor updates every third step by default."""
+    try:
+        from sb3_contrib import CrossQ
+    except ImportError:
+        message = "the crossq variants need sb3-contrib: pip install -e '.[contrib]'"
+        raise SystemExit(message) from None
+    return CrossQ
+
+
 @dataclass
 class Variant:
     name: str
-    algorithm: type[OffPolicyAlgorithm]
+    algorithm: type[OffPolicyAlgorithm] | Callable[[], type[OffPolicyAlgorithm]]
     settings: dict[str, Any] = field(default_factory=dict)  # over make_agent's
     context: Callable[[], contextlib.AbstractContextManager] = contextlib.nullcontext
+    # make_agent's settings the algorithm has no use for (CrossQ has no target networks)
+    dropped: tuple[str, ...] = ()
+
+    def build(self) -> type[OffPolicyAlgorithm]:
+        if isinstance(self.algorithm, type):
+            return self.algorithm
+        return self.algorithm()
+
+
+# CrossQ's own network sizes and learning rate (its paper's), or make_agent's 256 x 256.
+CROSSQ_OWN = {"policy_kwargs": {"optimizer_kwargs": {"fused": True}}, "learning_rate": 1e-3}
+CROSSQ_256 = {"learning_rate": 1e-3}
 
 
 VARIANTS = {
@@ -77,8 +100,11 @@ VARIANTS = {
             {"train_freq": 4, "gradient_steps": 4},
             context=bf16_matmuls,
         ),
+        Variant("crossq", crossq, CROSSQ_OWN, dropped=("tau",)),
+        Variant("crossq 256", crossq, CROSSQ_256, dropped=("tau",)),
     )
 }
+DEFAULT_VARIANTS = [name for name in VARIANTS if not name.startswith("crossq")]
 
 
 def make_env(teacher: str) -> DummyVecEnv:
@@ -95,7 +121,9 @@ def main() -> None:
     parser.add_argument("--block", type=int, default=250, help="env steps per turn")
     parser.add_argument("--teacher", default="side_press")
     parser.add_argument(
-        "--variants", default=",".join(VARIANTS), help=f"comma-separated, of: {', '.join(VARIANTS)}"
+        "--variants",
+        default=",".join(DEFAULT_VARIANTS),
+        help=f"comma-separated, of: {', '.join(VARIANTS)} (default: all but crossq's)",
     )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
@@ -105,7 +133,9 @@ def main() -> None:
     for variant in chosen:
         env = make_env(args.teacher)
         settings = {**agent_settings(config, env), **variant.settings}
-        agents[variant.name] = without_sb3_log(variant.algorithm("MlpPolicy", env, **settings))
+        for name in variant.dropped:
+            settings.pop(name)
+        agents[variant.name] = without_sb3_log(variant.build()("MlpPolicy", env, **settings))
     print(f"load before: {os.getloadavg()[0]:.2f}; torch threads {args.threads}")
     seconds = dict.fromkeys(agents, 0.0)
     warm = config.warmup_steps + args.block  # the first updates are not timed
