@@ -189,25 +189,21 @@ def test_relabelling_and_the_wrapper_give_the_reward_models_rewards(tmp_path: Pa
 
 
 @pytest.mark.slow
-def test_td3_trains_through_the_same_path(tmp_path: Path) -> None:
-    assert (
-        main(
-            [
-                "train",
-                "--teacher",
-                "tip_vertical",
-                "--algorithm",
-                "td3",
-                "--run-dir",
-                str(tmp_path / "td3"),
-                *TINY,
-            ]
-        )
-        == 0
-    )
-    run = RunDirectory.open(tmp_path / "td3")
+@pytest.mark.parametrize("algorithm", ["td3", "tqc", "crossq"])
+def test_other_algorithms_train_and_resume_through_the_same_path(
+    tmp_path: Path, algorithm: str
+) -> None:
+    if algorithm in ("tqc", "crossq"):
+        pytest.importorskip("sb3_contrib")  # the contrib extra, which the README's tests install
+    run_dir = tmp_path / algorithm
+    args = ["train", "--teacher", "tip_vertical", "--algorithm", algorithm]
+    assert main([*args, "--run-dir", str(run_dir), *TINY]) == 0
+    run = RunDirectory.open(run_dir)
     assert run.metrics("scoring")[0]["reward_num_trajectories"] == 5.0
-    assert (tmp_path / "td3" / "model.zip").is_file()
+    assert (run_dir / "model.zip").is_file()
+    # CrossQ keeps batch-norm statistics and no target networks: its checkpoint must resume too.
+    assert main(["train", "--resume", str(run_dir), "--total-steps", "1500", "--quiet"]) == 0
+    assert RunDirectory.open(run_dir).metrics("summary")[-1]["env_steps"] == 1500
 
 
 @pytest.mark.slow

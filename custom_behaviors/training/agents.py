@@ -35,15 +35,22 @@ def algorithm_class(name: str) -> type[OffPolicyAlgorithm]:
         from stable_baselines3 import TD3
 
         return TD3
-    if name == "tqc":
+    if name in CONTRIB_ALGORITHMS:
         try:
-            from sb3_contrib import TQC
+            import sb3_contrib
         except ImportError:
             raise UserError(
-                "--algorithm tqc needs sb3-contrib: pip install 'custom-behaviors[contrib]'"
+                f"--algorithm {name} needs sb3-contrib: pip install 'custom-behaviors[contrib]'"
             ) from None
-        return TQC
-    raise UserError(f"unknown algorithm {name!r}; expected sac, td3 or tqc")
+        return getattr(sb3_contrib, CONTRIB_ALGORITHMS[name])
+    raise UserError(f"unknown algorithm {name!r}; expected sac, td3, tqc or crossq")
+
+
+# sb3-contrib's, by --algorithm name. CrossQ (Bhatt et al. 2024) has no target networks and puts
+# batch norm in its critic; its own sizes (a 1024-wide critic) cost 8x SAC's update here, so it
+# gets make_agent's widths like the others (benchmarks/sac_speed.py: 0.74x SB3 SAC's env steps/s).
+CONTRIB_ALGORITHMS = {"tqc": "TQC", "crossq": "CrossQ"}
+NO_TARGET_NETWORKS = ("crossq",)  # no tau to give
 
 
 def make_agent(config: TrainConfig, env: gym.Env | object) -> OffPolicyAlgorithm:
@@ -87,6 +94,8 @@ def agent_settings(config: TrainConfig, env: gym.Env | object) -> dict[str, Any]
         from custom_behaviors.training.state_entropy import EntropyReplayBuffer
 
         kwargs["replay_buffer_class"] = EntropyReplayBuffer
+    if config.algorithm in NO_TARGET_NETWORKS:
+        del kwargs["tau"]
     if config.algorithm == "td3":
         action_dim = env.action_space.shape[0]
         kwargs["action_noise"] = NormalActionNoise(np.zeros(action_dim), 0.1 * np.ones(action_dim))

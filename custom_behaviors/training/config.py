@@ -23,7 +23,7 @@ from custom_behaviors.training.feedback_settings import (
 from custom_behaviors.training.rewards import REWARD_SCALINGS
 from custom_behaviors.training.schedule import STAGE2_PACINGS
 
-ALGORITHMS = ("sac", "td3", "tqc")
+ALGORITHMS = ("sac", "td3", "tqc", "crossq")
 REWARDS = ("learned", "true", "sparse")
 # Settings renamed since runs were first written: old name -> new name (config.json, sweep specs).
 RENAMED = {"max_scores": "max_feedback"}
@@ -111,7 +111,9 @@ class TrainConfig:
         "or the env's sparse success",
         REWARDS,
     )
-    algorithm: str = _setting("sac", "off-policy algorithm (tqc needs sb3-contrib)", ALGORITHMS)
+    algorithm: str = _setting(
+        "sac", "off-policy algorithm (tqc and crossq need sb3-contrib)", ALGORITHMS
+    )
     warmup_steps: int = _setting(1_000, "random-action env steps before the agent learns")
     # Two-stage scoring schedule (paper, section 4.3): frequent small rounds while the agent is
     # poor, sparse larger rounds once a round's mean score reaches the switch.
