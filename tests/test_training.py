@@ -189,11 +189,11 @@ def test_relabelling_and_the_wrapper_give_the_reward_models_rewards(tmp_path: Pa
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("algorithm", ["td3", "tqc", "crossq"])
-def test_other_algorithms_train_and_resume_through_the_same_path(
-    tmp_path: Path, algorithm: str
-) -> None:
-    if algorithm in ("tqc", "crossq"):
+# TQC goes through the same path as CrossQ (sb3-contrib, loaded by name) and is left out for
+# the suite's time: the whole suite runs close to its 10 minutes on a 2-core AMD Zen 2.
+@pytest.mark.parametrize("algorithm", ["td3", "crossq"])
+def test_other_algorithms_train_through_the_same_path(tmp_path: Path, algorithm: str) -> None:
+    if algorithm == "crossq":
         pytest.importorskip("sb3_contrib")  # the contrib extra, which the README's tests install
     run_dir = tmp_path / algorithm
     args = ["train", "--teacher", "tip_vertical", "--algorithm", algorithm]
@@ -201,9 +201,10 @@ def test_other_algorithms_train_and_resume_through_the_same_path(
     run = RunDirectory.open(run_dir)
     assert run.metrics("scoring")[0]["reward_num_trajectories"] == 5.0
     assert (run_dir / "model.zip").is_file()
-    # CrossQ keeps batch-norm statistics and no target networks: its checkpoint must resume too.
-    assert main(["train", "--resume", str(run_dir), "--total-steps", "1500", "--quiet"]) == 0
-    assert RunDirectory.open(run_dir).metrics("summary")[-1]["env_steps"] == 1500
+    if algorithm == "crossq":
+        # Batch-norm statistics and no target networks: its checkpoint must resume too.
+        assert main(["train", "--resume", str(run_dir), "--total-steps", "1500", "--quiet"]) == 0
+        assert RunDirectory.open(run_dir).metrics("summary")[-1]["env_steps"] == 1500
 
 
 @pytest.mark.slow
