@@ -19,7 +19,7 @@ import tomllib
 from custom_behaviors.cli import main
 from custom_behaviors.errors import UserError
 from custom_behaviors.sweep import cross_check, report, runner
-from custom_behaviors.sweep.out_folder import SWEEP_FILE, write_sweep
+from custom_behaviors.sweep.out_folder import SWEEP_FILE, check_out, write_sweep
 from custom_behaviors.sweep.spec import load_spec, parse_spec
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.run_directory import RunDirectory
@@ -128,6 +128,16 @@ def test_trials_run_seed_by_seed_so_a_cut_short_sweep_compares_settings_at_equal
     ]
 
 
+CALM = (
+    "from custom_behaviors.teacher import Teacher\n\n"
+    "class Calm(Teacher):\n"
+    "    name = 'calm'\n"
+    "    description = 'every episode is a 5'\n\n"
+    "    def score(self, episode):\n"
+    "        return 5.0\n"
+)
+
+
 def test_a_teacher_file_is_read_from_the_spec_folder_and_kept_absolute(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -135,14 +145,7 @@ def test_a_teacher_file_is_read_from_the_spec_folder_and_kept_absolute(
     # from anywhere): a relative teacher file in their config.json would not load there.
     teachers = tmp_path / "teachers"
     teachers.mkdir()
-    (teachers / "calm.py").write_text(
-        "from custom_behaviors.teacher import Teacher\n\n"
-        "class Calm(Teacher):\n"
-        "    name = 'calm'\n"
-        "    description = 'every episode is a 5'\n\n"
-        "    def score(self, episode):\n"
-        "        return 5.0\n"
-    )
+    (teachers / "calm.py").write_text(CALM)
     sweeps = tmp_path / "sweeps"
     sweeps.mkdir()
     text = '[grid]\nteacher = ["../teachers/calm.py:Calm", "side_press"]\n[seeds]\nvalues = [0]\n'
@@ -161,6 +164,33 @@ def test_a_teacher_file_is_read_from_the_spec_folder_and_kept_absolute(
     missing = write_spec(sweeps, text.replace("calm.py", "gone.py"), "missing.toml")
     with pytest.raises(UserError, match="grid.teacher\\[0\\]: .*no such file .*gone.py"):
         load_spec(missing)
+
+
+def test_a_sweep_with_a_teacher_file_resumes_from_another_checkout(tmp_path: Path) -> None:
+    """An archived sweep (benchmarks/results) holds its teacher file resolved in the checkout
+    it ran in; the same spec in a fresh checkout resolves it elsewhere, and is the same spec."""
+    specs = {}
+    for checkout in ("first", "second"):
+        (tmp_path / checkout / "teachers").mkdir(parents=True)
+        (tmp_path / checkout / "teachers" / "calm.py").write_text(CALM)
+        (tmp_path / checkout / "sweeps").mkdir()
+        text = '[base]\nteacher = "../teachers/calm.py:Calm"\n[seeds]\nvalues = [0]\n'
+        specs[checkout] = write_spec(tmp_path / checkout / "sweeps", text)
+    out = tmp_path / "out"
+    first = load_spec(specs["first"])
+    write_sweep(out, first, specs["first"])
+    trial = first.trials()[0]
+    RunDirectory.create(out / "trials" / trial.name, TrainConfig.from_settings(trial.settings))
+    check_out(out, load_spec(specs["second"]), specs["second"])  # accepted: no UserError
+    # Another file of another name is another spec.
+    (tmp_path / "second" / "teachers" / "calmer.py").write_text(CALM)
+    other = write_spec(
+        tmp_path / "second" / "sweeps",
+        '[base]\nteacher = "../teachers/calmer.py:Calm"\n[seeds]\nvalues = [0]\n',
+        "other.toml",
+    )
+    with pytest.raises(UserError, match="differs in base"):
+        check_out(out, load_spec(other), other)
 
 
 def test_an_out_folder_of_another_spec_is_refused(

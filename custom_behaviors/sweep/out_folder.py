@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.sweep.spec import SweepSpec, Trial
+from custom_behaviors.sweep.spec import PLUGINS, SweepSpec, Trial, plugin_file_name
 from custom_behaviors.sweep.trial import trial_path
 from custom_behaviors.training import run_directory as layout
 from custom_behaviors.training.config import TrainConfig, renamed
@@ -39,13 +39,7 @@ def check_out(out: Path, spec: SweepSpec, source: Path) -> None:
             f"--out {out}: the folder is not empty and holds no {SWEEP_FILE}, so it is "
             "not a sweep; give an empty or new folder"
         )
-    held, given = read_sweep(out)["spec"], spec.to_dict()
-    # A spec written before a setting was renamed is the same spec under the new name.
-    held = {
-        **held,
-        "base": renamed(held.get("base", {})),
-        "grid": renamed(held.get("grid", {})),
-    }
+    held, given = _portable_spec(read_sweep(out)["spec"]), _portable_spec(spec.to_dict())
     if held != given:
         changed = sorted(key for key in set(held) | set(given) if held.get(key) != given.get(key))
         raise UserError(
@@ -56,6 +50,20 @@ def check_out(out: Path, spec: SweepSpec, source: Path) -> None:
     _check_trials_resolve_alike(out, spec)
 
 
+def _portable_spec(values: dict[str, Any]) -> dict[str, Any]:
+    """A spec as compared with another: a setting renamed since under its new name, and a
+    plugin file under its file name, as trial names give it. A spec names a file relative to
+    itself and holds it resolved, so the same spec in another checkout (a sweep archived in
+    benchmarks/results, resumed on a fresh machine) holds other folders."""
+
+    def plugin(key: str, value: Any) -> Any:
+        return plugin_file_name(value) if key in PLUGINS else value
+
+    base = {k: plugin(k, v) for k, v in renamed(values.get("base", {})).items()}
+    grid = {k: [plugin(k, v) for v in vs] for k, vs in renamed(values.get("grid", {})).items()}
+    return {**values, "base": base, "grid": grid}
+
+
 def _check_trials_resolve_alike(out: Path, spec: SweepSpec) -> None:
     """Refuse resuming trials whose runs were made under other defaults: the same spec text
     resolves to other settings once a default changes, and the sweep would mix the two."""
@@ -63,8 +71,8 @@ def _check_trials_resolve_alike(out: Path, spec: SweepSpec) -> None:
         path = trial_path(out, trial.name)
         if not (path / layout.CONFIG).is_file():
             continue
-        held = RunDirectory(path).config().to_dict()
-        given = TrainConfig.from_settings(trial.settings).to_dict()
+        held = _portable_settings(RunDirectory(path).config().to_dict())
+        given = _portable_settings(TrainConfig.from_settings(trial.settings).to_dict())
         changed = [
             f"{key} {held.get(key)!r} there, {given.get(key)!r} now"
             for key in sorted(set(held) | set(given))
@@ -105,3 +113,8 @@ def read_sweep(out: Path) -> dict[str, Any]:
 def read_trials(out: Path) -> list[Trial]:
     trials = read_sweep(out)["trials"]
     return [Trial(t["name"], t["setting"], t["seed"], t["settings"]) for t in trials]
+
+
+def _portable_settings(settings: dict[str, Any]) -> dict[str, Any]:
+    """A run's settings with each plugin file under its file name (see `_portable_spec`)."""
+    return {k: plugin_file_name(v) if k in PLUGINS else v for k, v in settings.items()}

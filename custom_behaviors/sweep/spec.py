@@ -103,10 +103,15 @@ def _absolute(value: Any, root: Path) -> Any:
     return f"{(root / found[0]).resolve()}:{found[1]}"
 
 
-def _slug(value: Any) -> str:
+def plugin_file_name(value: Any) -> Any:
+    """A `path/file.py:Class` plugin spec as `file.py:Class`, the same in every checkout; any
+    other value as it is."""
     found = _file_spec(value)
-    if found is not None:  # the file's name, not its folders: machine-independent names
-        value = f"{found[0].name}:{found[1]}"
+    return value if found is None else f"{found[0].name}:{found[1]}"
+
+
+def _slug(value: Any) -> str:
+    value = plugin_file_name(value)  # the file's name, not its folders: machine-independent
     text = str(value) or "none"  # teacher_noise = "": a teacher without imperfections
     return text.replace("/", "_").replace(":", "_").replace(" ", "_")
 
