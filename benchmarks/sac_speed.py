@@ -18,7 +18,7 @@ import contextlib
 import os
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import torch
@@ -27,8 +27,9 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from custom_behaviors.env import RobotTaskEnv
+from custom_behaviors.errors import UserError
 from custom_behaviors.teacher import load_teacher
-from custom_behaviors.training.agents import agent_settings, without_sb3_log
+from custom_behaviors.training.agents import agent_settings, algorithm_class, without_sb3_log
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.feedback_env import FeedbackEnv
 from custom_behaviors.training.lean_sac import LeanSAC
@@ -55,30 +56,13 @@ def bf16_matmuls() -> Iterator[None]:
         matmul.fp32_precision = before
 
 
-def crossq() -> type[OffPolicyAlgorithm]:
-    """sb3-contrib's CrossQ (Bhatt et al. 2024): no target networks, batch norm in the critic,
-    a 1024-wide critic and actor updates every third step by default."""
-    try:
-        from sb3_contrib import CrossQ
-    except ImportError:
-        message = "the crossq variants need sb3-contrib: pip install -e '.[contrib]'"
-        raise SystemExit(message) from None
-    return CrossQ
-
-
 @dataclass
 class Variant:
     name: str
-    algorithm: type[OffPolicyAlgorithm] | Callable[[], type[OffPolicyAlgorithm]]
+    algorithm: type[OffPolicyAlgorithm] | None = None  # None: the product's, by `product`
     settings: dict[str, Any] = field(default_factory=dict)  # over make_agent's
     context: Callable[[], contextlib.AbstractContextManager] = contextlib.nullcontext
-    # make_agent's settings the algorithm has no use for (CrossQ has no target networks)
-    dropped: tuple[str, ...] = ()
-
-    def build(self) -> type[OffPolicyAlgorithm]:
-        if isinstance(self.algorithm, type):
-            return self.algorithm
-        return self.algorithm()
+    product: str = "sac"  # the --algorithm whose make_agent settings the variant starts from
 
 
 # CrossQ's own network sizes and learning rate (its paper's), or make_agent's 256 x 256.
@@ -100,8 +84,8 @@ VARIANTS = {
             {"train_freq": 4, "gradient_steps": 4},
             context=bf16_matmuls,
         ),
-        Variant("crossq", crossq, CROSSQ_OWN, dropped=("tau",)),
-        Variant("crossq 256", crossq, CROSSQ_256, dropped=("tau",)),
+        Variant("crossq", settings=CROSSQ_OWN, product="crossq"),
+        Variant("crossq 256", settings=CROSSQ_256, product="crossq"),
     )
 }
 DEFAULT_VARIANTS = [name for name in VARIANTS if not name.startswith("crossq")]
@@ -132,10 +116,13 @@ def main() -> None:
     agents = {}
     for variant in chosen:
         env = make_env(args.teacher)
-        settings = {**agent_settings(config, env), **variant.settings}
-        for name in variant.dropped:
-            settings.pop(name)
-        agents[variant.name] = without_sb3_log(variant.build()("MlpPolicy", env, **settings))
+        product = replace(config, algorithm=variant.product)
+        settings = {**agent_settings(product, env), **variant.settings}
+        try:
+            algorithm = variant.algorithm or algorithm_class(variant.product)
+        except UserError as error:  # crossq without sb3-contrib: say how to install it
+            raise SystemExit(f"{variant.name}: {error}") from None
+        agents[variant.name] = without_sb3_log(algorithm("MlpPolicy", env, **settings))
     print(f"load before: {os.getloadavg()[0]:.2f}; torch threads {args.threads}")
     seconds = dict.fromkeys(agents, 0.0)
     warm = config.warmup_steps + args.block  # the first updates are not timed

@@ -153,22 +153,20 @@ class ReferenceGroup:
     variant_of: str | None = None
 
 
-def late_group(group: ReferenceGroup, name: str | None = None) -> ReferenceGroup:
-    """`group`'s press begun LATE_START_FRACTION into the episode."""
-    return ReferenceGroup(
-        name or f"late {group.name}",
-        f"{group.name}, begun {LATE_START_FRACTION:.0%} into the episode",
-        late(group.policy),
-        variant_of=group.name,
-    )
+# A style's near misses: how each variant changes the press, and how tables describe it.
+VARIANTS: dict[str, tuple[Callable[[Policy], Policy], str]] = {
+    "late": (late, f"begun {LATE_START_FRACTION:.0%} into the episode"),
+    "brief": (brief, "lifted to a hover once pressed"),
+}
 
 
-def brief_group(group: ReferenceGroup, name: str | None = None) -> ReferenceGroup:
-    """`group`'s press, lifted to the hover once the button registers it."""
+def variant_group(group: ReferenceGroup, kind: str, name: str | None = None) -> ReferenceGroup:
+    """`group`'s press changed by VARIANTS[kind], named `name` or "KIND GROUP"."""
+    change, description = VARIANTS[kind]
     return ReferenceGroup(
-        name or f"brief {group.name}",
-        f"{group.name}, lifted to a hover once pressed",
-        brief(group.policy),
+        name or f"{kind} {group.name}",
+        f"{group.name}, {description}",
+        change(group.policy),
         variant_of=group.name,
     )
 
@@ -190,7 +188,7 @@ def style_variants(
         return ()
     for group in in_style:
         if group.variant_of is None:
-            return (late_group(group), brief_group(group))
+            return tuple(variant_group(group, kind) for kind in VARIANTS)
     return ()
 
 
@@ -225,10 +223,10 @@ REFERENCE_GROUPS: tuple[ReferenceGroup, ...] = (
     ReferenceGroup(
         "hard press", "vertical tip press past the stop, ~190 N", fingertip_press(push=HARD_PUSH)
     ),
-    late_group(_TIP_STYLE, "late tip press"),
-    brief_group(_TIP_STYLE, "brief tip press"),
-    brief_group(_SIDE_STYLE, "brief side press"),
-    late_group(_SIDE_STYLE, "late side press"),
+    variant_group(_TIP_STYLE, "late", "late tip press"),
+    variant_group(_TIP_STYLE, "brief", "brief tip press"),
+    variant_group(_SIDE_STYLE, "brief", "brief side press"),
+    variant_group(_SIDE_STYLE, "late", "late side press"),
     ReferenceGroup("hover", f"tips held {HOVER_HEIGHT * 100:g} cm above the cap", hover),
 )
 

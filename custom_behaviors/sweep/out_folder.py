@@ -55,13 +55,12 @@ def _portable_spec(values: dict[str, Any]) -> dict[str, Any]:
     plugin file under its file name, as trial names give it. A spec names a file relative to
     itself and holds it resolved, so the same spec in another checkout (a sweep archived in
     benchmarks/results, resumed on a fresh machine) holds other folders."""
-
-    def plugin(key: str, value: Any) -> Any:
-        return plugin_file_name(value) if key in PLUGINS else value
-
-    base = {k: plugin(k, v) for k, v in renamed(values.get("base", {})).items()}
-    grid = {k: [plugin(k, v) for v in vs] for k, vs in renamed(values.get("grid", {})).items()}
-    return {**values, "base": base, "grid": grid}
+    grid = renamed(values.get("grid", {}))
+    return {
+        **values,
+        "base": _portable_settings(renamed(values.get("base", {}))),
+        "grid": {key: [_portable(key, value) for value in grid[key]] for key in grid},
+    }
 
 
 def _check_trials_resolve_alike(out: Path, spec: SweepSpec) -> None:
@@ -117,4 +116,8 @@ def read_trials(out: Path) -> list[Trial]:
 
 def _portable_settings(settings: dict[str, Any]) -> dict[str, Any]:
     """A run's settings with each plugin file under its file name (see `_portable_spec`)."""
-    return {k: plugin_file_name(v) if k in PLUGINS else v for k, v in settings.items()}
+    return {key: _portable(key, value) for key, value in settings.items()}
+
+
+def _portable(key: str, value: Any) -> Any:
+    return plugin_file_name(value) if key in PLUGINS else value

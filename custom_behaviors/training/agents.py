@@ -22,6 +22,12 @@ from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.replay_checkpoint import filled_rows
 from custom_behaviors.training.rewards import LearnedReward
 
+# sb3-contrib's, by --algorithm name. CrossQ (Bhatt et al. 2024) has no target networks and puts
+# batch norm in its critic; its own sizes (a 1024-wide critic) cost 8x SAC's update here, so it
+# gets make_agent's widths like the others (benchmarks/sac_speed.py: 0.74x SB3 SAC's env steps/s).
+CONTRIB_ALGORITHMS = {"tqc": "TQC", "crossq": "CrossQ"}
+NO_TARGET_NETWORKS = ("crossq",)  # no tau to give
+
 
 def algorithm_class(name: str) -> type[OffPolicyAlgorithm]:
     if name == "sac":
@@ -44,13 +50,6 @@ def algorithm_class(name: str) -> type[OffPolicyAlgorithm]:
             ) from None
         return getattr(sb3_contrib, CONTRIB_ALGORITHMS[name])
     raise UserError(f"unknown algorithm {name!r}; expected sac, td3, tqc or crossq")
-
-
-# sb3-contrib's, by --algorithm name. CrossQ (Bhatt et al. 2024) has no target networks and puts
-# batch norm in its critic; its own sizes (a 1024-wide critic) cost 8x SAC's update here, so it
-# gets make_agent's widths like the others (benchmarks/sac_speed.py: 0.74x SB3 SAC's env steps/s).
-CONTRIB_ALGORITHMS = {"tqc": "TQC", "crossq": "CrossQ"}
-NO_TARGET_NETWORKS = ("crossq",)  # no tau to give
 
 
 def make_agent(config: TrainConfig, env: gym.Env | object) -> OffPolicyAlgorithm:
