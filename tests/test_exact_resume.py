@@ -1,4 +1,7 @@
-"""A run killed at a checkpoint and resumed is the run that was never killed, step for step."""
+"""A run killed at a checkpoint and resumed is the run that was never killed, step for step.
+
+Up to the kill the two are separate processes started from the same seed, so this is also the
+test that the same seed gives the same run."""
 
 from __future__ import annotations
 
@@ -26,10 +29,10 @@ CHECKPOINT_AT = 1000  # a scoring round falls here too: its relabelling must be 
 
 def _args(run_dir: Path, *extra: str) -> list[str]:
     args = ["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY, *extra]
-    args[args.index("--total-steps") + 1] = "2000"
+    args[args.index("--total-steps") + 1] = "1500"
     args[args.index("--checkpoint-every") + 1] = str(CHECKPOINT_AT)
     args[args.index("--eval-every") + 1] = "500"
-    return [*args, "--threads", "1"]
+    return [*args, "--stage1-every", "5"]  # rounds at 500, 1000 and 1500: one after the kill
 
 
 def _checkpoint_steps(run_dir: Path) -> int | None:
@@ -90,7 +93,7 @@ def test_a_run_killed_at_a_checkpoint_resumes_into_the_unbroken_run(
     assert main(["train", "--resume", str(killed), "--quiet"]) == 0
 
     expected, got = _history(unbroken), _history(killed)
-    assert len(expected["episode"]) == 20 and len(expected["scoring"]) >= 2
+    assert len(expected["episode"]) == 15 and max(expected["scoring"]) > CHECKPOINT_AT
     # Before checkpoints kept the generators and the candidates, and were written after the
     # step's gradient updates, the resumed run differed from the first episode after the kill.
     assert got == expected

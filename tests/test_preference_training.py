@@ -147,7 +147,7 @@ def test_resume_after_sigkill_keeps_every_answer(tmp_path: Path) -> None:
     args = [
         *["train", "--teacher", "side_press", "--feedback", "preferences"],
         *["--run-dir", str(run_dir), *TINY, "--pretrain-steps", "100", "--stage1-every", "2"],
-        *["--threads", "1", "--reward-updates", "2"],
+        *["--reward-updates", "2"],
     ]
     for flag, value in (("--total-steps", "1000"), ("--warmup-steps", "200")):
         args[args.index(flag) + 1] = value
@@ -208,7 +208,7 @@ def test_a_teacher_whose_prefer_raises_keeps_its_answers_and_resumes_once_fixed(
     plugin = tmp_path / "fragile.py"
     plugin.write_text("BROKEN = True\n" + FRAGILE)
     run_dir = tmp_path / "run"
-    args = [*TINY, "--feedback", "preferences", "--pretrain-steps", "0", "--threads", "1"]
+    args = [*TINY, "--feedback", "preferences", "--pretrain-steps", "0"]
     # rounds of 2 every 2 episodes: at 200 steps, then at 400, where the third query raises
     for flag, value in (("--total-steps", "600"), ("--warmup-steps", "200")):
         args[args.index(flag) + 1] = value

@@ -1,6 +1,6 @@
-"""Sweeps: specs refused before anything starts, the report's figures, and tiny sweeps on a local
-Ray (each trial ~1,000 env steps): complete run directories, a report, and a killed sweep resumed
-without training a finished trial again."""
+"""Sweeps: specs refused before anything starts, the report's figures, and a tiny sweep on a local
+Ray (trials of 500 and 1,500 env steps): complete run directories, a report, and a killed sweep
+resumed without training a finished trial again."""
 
 from __future__ import annotations
 
@@ -389,43 +389,11 @@ def test_an_archive_keeps_what_the_report_needs_and_counts_as_finished_trials(
 
 
 @pytest.mark.slow
-def test_a_tiny_sweep_writes_complete_run_directories_and_a_report(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    pytest.importorskip("ray")
-    out = tmp_path / "out"
-    spec = write_spec(tmp_path, GOOD)
-    assert main(["sweep", str(spec), "--out", str(out), "--cross-episodes", "2"]) == 0
-    text = capsys.readouterr().out
-    for name in ("label_mode=adaptive-seed0", "label_mode=hard-seed0"):
-        trial = out / "trials" / name
-        for file in RUN_FILES:
-            assert (trial / file).is_file(), (name, file)
-        run = RunDirectory.open(trial)
-        assert run.config().threads == 1 and run.config().label_mode in name
-        assert [e["env_steps"] for e in run.metrics("eval")] == [500, 1000]
-        assert run.metrics("summary")
-    assert [row[:3] for row in table_rows(text)] == [
-        ["label_mode=adaptive", "1", "of"],
-        ["label_mode=hard", "1", "of"],
-    ]
-    assert "final side_press" in text and "final tip_vertical" in text
-    assert (out / "curves.png").is_file() and (out / "report.txt").is_file()
-    # The trials are ordinary runs: `eval` works on one.
-    assert main(["eval", str(out / "trials" / "label_mode=hard-seed0"), "--episodes", "1"]) == 0
-    capsys.readouterr()
-
-    # Started again, a finished sweep trains nothing and starts no Ray.
-    before = {p: p.read_bytes() for p in out.glob("trials/*/metrics.jsonl")}
-    assert main(["sweep", str(spec), "--out", str(out), "--cross-episodes", "2"]) == 0
-    assert "2 already finished, 0 to run" in capsys.readouterr().out
-    assert {p: p.read_bytes() for p in out.glob("trials/*/metrics.jsonl")} == before
-
-
-@pytest.mark.slow
 def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    """One sweep on a local Ray, killed and resumed (Ray starts twice: one test, for the suite's
+    time): complete run directories, a report, and no finished trial trained again."""
     pytest.importorskip("ray")
     out = tmp_path / "out"
     grid = "[grid]\ntotal_steps = [500, 1500]\n[seeds]\nvalues = [0]\n"
@@ -462,19 +430,35 @@ def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
     short_metrics = (short / "metrics.jsonl").read_text()
     long_metrics = (long / "metrics.jsonl").read_text()
 
-    assert main(["sweep", str(spec), "--out", str(out), "--cross-episodes", "0"]) == 0
+    resume = ["sweep", str(spec), "--out", str(out), "--cross-episodes", "1"]
+    assert main(resume) == 0
     text = capsys.readouterr().out
     assert "1 already finished, 1 to run" in text
     assert (short / "metrics.jsonl").read_text() == short_metrics  # not trained again
     resumed = (long / "metrics.jsonl").read_text()
     assert resumed.startswith(long_metrics)  # the same run, appended to: resumed, not restarted
-    run = RunDirectory.open(long)
-    assert run.metrics("summary")[-1]["env_steps"] == 1500
-    assert [e["env_steps"] for e in run.metrics("eval")][-1] == 1500
-    assert [row[:2] for row in table_rows(text)] == [
-        ["total_steps=500", "1"],
-        ["total_steps=1500", "1"],
+    for trial, steps in ((short, 500), (long, 1500)):
+        for file in RUN_FILES:
+            assert (trial / file).is_file(), (trial.name, file)
+        run = RunDirectory.open(trial)
+        assert run.config().threads == 1 and run.config().total_steps == steps
+        assert [e["env_steps"] for e in run.metrics("eval")] == list(range(500, steps + 1, 500))
+        assert run.metrics("summary")[-1]["env_steps"] == steps
+    assert [row[:3] for row in table_rows(text)] == [
+        ["total_steps=500", "1", "of"],
+        ["total_steps=1500", "1", "of"],
     ]
+    assert "final side_press" in text and "final tip_vertical" in text
+    assert (out / "curves.png").is_file() and (out / "report.txt").is_file()
+    # The trials are ordinary runs: `eval` works on one.
+    assert main(["eval", str(long), "--episodes", "1"]) == 0
+    capsys.readouterr()
+
+    # Started again, a finished sweep trains nothing and starts no Ray.
+    before = {p: p.read_bytes() for p in out.glob("trials/*/metrics.jsonl")}
+    assert main(resume) == 0
+    assert "2 already finished, 0 to run" in capsys.readouterr().out
+    assert {p: p.read_bytes() for p in out.glob("trials/*/metrics.jsonl")} == before
 
 
 def test_a_finished_seed_holds_its_last_value_and_a_running_one_is_left_out() -> None:
