@@ -81,8 +81,9 @@ def test_a_raising_teacher_is_a_message_keeps_its_scores_and_resumes_once_fixed(
     plugin.write_text("BROKEN = True\n" + FRAGILE)
     run_dir = tmp_path / "run"
     args = [*TINY]
-    args[args.index("--total-steps") + 1] = "2400"  # the first round at 1000, the next at 2000
-    args[args.index("--eval-every") + 1] = "2400"  # no evaluation scores before the first round
+    # The first round, at 1000, fails; the checkpoint written then resumes into the next, at 2000.
+    args[args.index("--total-steps") + 1] = "2000"
+    args[args.index("--eval-every") + 1] = "2000"  # no evaluation scores before the first round
     assert main(["train", "--teacher", f"{plugin}:Fragile", "--run-dir", str(run_dir), *args]) == 2
     err = capsys.readouterr().err
     assert "teacher 'fragile' raised while scoring episode" in err
