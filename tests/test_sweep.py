@@ -1,5 +1,5 @@
 """Sweeps: specs refused before anything starts, the report's figures, and a tiny sweep on a local
-Ray (trials of 500 and 1,500 env steps): complete run directories, a report, and a killed sweep
+Ray (trials of 500 and 1,000 env steps): complete run directories, a report, and a killed sweep
 resumed without training a finished trial again."""
 
 from __future__ import annotations
@@ -396,9 +396,9 @@ def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
     time): complete run directories, a report, and no finished trial trained again."""
     pytest.importorskip("ray")
     out = tmp_path / "out"
-    grid = "[grid]\ntotal_steps = [500, 1500]\n[seeds]\nvalues = [0]\n"
+    grid = "[grid]\ntotal_steps = [500, 1000]\n[seeds]\nvalues = [0]\n"
     spec = write_spec(tmp_path, TINY_BASE + grid)
-    short, long = (out / "trials" / f"total_steps={n}-seed0" for n in (500, 1500))
+    short, long = (out / "trials" / f"total_steps={n}-seed0" for n in (500, 1000))
     command = [
         sys.executable,
         "-m",
@@ -437,7 +437,7 @@ def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
     assert (short / "metrics.jsonl").read_text() == short_metrics  # not trained again
     resumed = (long / "metrics.jsonl").read_text()
     assert resumed.startswith(long_metrics)  # the same run, appended to: resumed, not restarted
-    for trial, steps in ((short, 500), (long, 1500)):
+    for trial, steps in ((short, 500), (long, 1000)):
         for file in RUN_FILES:
             assert (trial / file).is_file(), (trial.name, file)
         run = RunDirectory.open(trial)
@@ -446,7 +446,7 @@ def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
         assert run.metrics("summary")[-1]["env_steps"] == steps
     assert [row[:3] for row in table_rows(text)] == [
         ["total_steps=500", "1", "of"],
-        ["total_steps=1500", "1", "of"],
+        ["total_steps=1000", "1", "of"],
     ]
     assert "final side_press" in text and "final tip_vertical" in text
     assert (out / "curves.png").is_file() and (out / "report.txt").is_file()
