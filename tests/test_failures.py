@@ -37,6 +37,11 @@ class Fragile(Teacher):
 """
 
 
+def _unanswered(db: sqlite3.Connection) -> list[int]:
+    query = "SELECT id FROM trajectories WHERE id NOT IN (SELECT trajectory_id FROM score_events)"
+    return [row[0] for row in db.execute(query + " ORDER BY id")]
+
+
 def _scores(run_dir: Path) -> list[float]:
     with sqlite3.connect(run_dir / "scores.sqlite") as db:
         return [row[0] for row in db.execute("SELECT score FROM score_events ORDER BY seq")]
@@ -91,10 +96,21 @@ def test_a_raising_teacher_is_a_message_keeps_its_scores_and_resumes_once_fixed(
     assert _scores(run_dir) == [1.0, 2.0]  # both scores given before the failure are kept
     assert (run_dir / "checkpoint" / "state.json").is_file()
 
+    with sqlite3.connect(run_dir / "scores.sqlite") as db:
+        unanswered = _unanswered(db)
+    assert len(unanswered) == 3  # the episode it raised on and the two after it
+
     plugin.write_text("BROKEN = False\n" + FRAGILE)
     assert main(["train", "--resume", str(run_dir), "--quiet"]) == 0
     scores = _scores(run_dir)
-    assert scores[:2] == [1.0, 2.0] and len(scores) > 2
+    # The round is finished first (the fixed teacher's calls count from 1 again), then the next.
+    assert scores[:5] == [1.0, 2.0, 1.0, 2.0, 3.0] and len(scores) == 10
+    with sqlite3.connect(run_dir / "scores.sqlite") as db:
+        assert _unanswered(db) == []
+        first_asked = db.execute(
+            "SELECT trajectory_id FROM score_events ORDER BY seq LIMIT 3 OFFSET 2"
+        ).fetchall()
+    assert [row[0] for row in first_asked] == unanswered
 
 
 def test_a_second_process_on_a_run_is_refused_naming_the_holder(

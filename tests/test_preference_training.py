@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from custom_behaviors.cli import main
+from custom_behaviors.reward_learning.preference_buffer import PreferenceBuffer
 from custom_behaviors.sweep.curves import seed_band
 from custom_behaviors.sweep.spec import load_spec, parse_spec
 from custom_behaviors.training.config import TrainConfig
@@ -219,7 +220,14 @@ def test_a_teacher_whose_prefer_raises_keeps_its_answers_and_resumes_once_fixed(
     assert "ZeroDivisionError" in err and "Traceback" not in err and "--resume" in err
     assert [e[3] for e in _events(run_dir / "scores.sqlite")] == [1.0, 1.0]
     assert (run_dir / "checkpoint" / "state.json").is_file()
+    with PreferenceBuffer(run_dir / "scores.sqlite") as buffer:
+        unanswered = buffer.unanswered()
+    assert len(unanswered) == 2  # the query it raised on and the one after it
     plugin.write_text("BROKEN = False\n" + FRAGILE)
     assert main(["train", "--resume", str(run_dir), "--quiet"]) == 0
-    answers = [e[3] for e in _events(run_dir / "scores.sqlite")]
-    assert answers[:2] == [1.0, 1.0] and len(answers) > 2
+    events = _events(run_dir / "scores.sqlite")
+    assert [e[3] for e in events[:2]] == [1.0, 1.0] and len(events) > 4
+    # The round it raised in is finished first, with the segments it had chosen.
+    assert [e[1] for e in events[2:4]] == unanswered
+    with PreferenceBuffer(run_dir / "scores.sqlite") as buffer:
+        assert buffer.unanswered() == []

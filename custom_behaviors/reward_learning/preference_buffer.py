@@ -182,6 +182,16 @@ class PreferenceBuffer(SqliteFile):
         ).fetchall()
         return [row[0] for row in rows]
 
+    def origins(self, query_id: int) -> tuple[tuple[int, int], tuple[int, int]]:
+        """Where a query's two segments came from: (episode index, start step) of a, then b."""
+        row = self._conn.execute(
+            "SELECT episode_a, start_a, episode_b, start_b FROM preference_queries WHERE id = ?",
+            (int(query_id),),
+        ).fetchone()
+        if row is None:
+            raise UserError(f"no preference query with id {query_id} in {self.path}")
+        return (int(row[0]), int(row[1])), (int(row[2]), int(row[3]))
+
     def __len__(self) -> int:
         return int(self._conn.execute("SELECT COUNT(*) FROM preference_queries").fetchone()[0])
 

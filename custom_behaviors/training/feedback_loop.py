@@ -3,7 +3,8 @@
 Independent of the RL library: it sees finished episodes and returns what happened. A round's
 episodes are stored in SQLite first, unanswered, then the teacher answers the round; every
 answer is validated and committed before anything else uses it, so a run killed mid-round
-keeps the round's episodes and `--resume` asks a person only about the unanswered ones.
+keeps the round's episodes and `--resume` asks a person only about the unanswered ones (and a
+script too, when the round ended because it raised).
 """
 
 from __future__ import annotations
@@ -189,17 +190,22 @@ class FeedbackLoop:
         }
 
     def interrupted_round(self) -> list[RoundEpisode]:
-        """Episodes a killed round stored but left unanswered, for an interactive teacher (a
-        person sees them as videos of the stored states); [] for a script, which needs the
-        whole record and so keeps its behaviour: such an episode is never asked about again."""
+        """Episodes an unfinished round stored but left unanswered, asked again first.
+
+        A person sees them as videos of the stored states. A script needs the whole record:
+        it has it when the round ended because the teacher raised (the checkpoint written then
+        keeps the round's candidates), not after a kill, whose episodes it is never asked
+        about again."""
         if self._interrupted is None:
             self._interrupted = []
-            if self.teacher.interactive:
-                for trajectory_id in self.buffer.unanswered():
-                    stored = self.buffer.trajectory(trajectory_id)
-                    index = -1 if stored.episode_index is None else stored.episode_index
+            records = dict(self.candidates)
+            for trajectory_id in self.buffer.unanswered():
+                stored = self.buffer.trajectory(trajectory_id)
+                index = -1 if stored.episode_index is None else stored.episode_index
+                record = None if self.teacher.interactive else records.get(index)
+                if self.teacher.interactive or record is not None:
                     self._interrupted.append(
-                        RoundEpisode(trajectory_id, index, stored.states, stored.actions, None)
+                        RoundEpisode(trajectory_id, index, stored.states, stored.actions, record)
                     )
         return self._interrupted
 

@@ -5,7 +5,9 @@ kind of feedback is the only difference; the stage switch reads a round's mean s
 preferences do not have, so it stays in stage 1 (`--stage1-max-scores` still ends stage 1).
 Nothing is asked during unsupervised pre-training; the first round comes at its end
 (PEBBLE's first reward update). Each query is committed to SQLite before it is asked, each
-answer as it is given; then the ensemble trains on every answered query.
+answer as it is given; then the ensemble trains on every answered query. A round the teacher
+raised in is finished first once it is fixed (`--resume`): the checkpoint written at the
+failure keeps the episodes its unanswered queries cut their segments from.
 """
 
 from __future__ import annotations
@@ -58,6 +60,8 @@ class PreferenceLoop:
         self.rounds = 0
         self.pretraining = config.pretrain_steps > 0  # the trainer ends it (`end_pretraining`)
         self.round_due = False  # the round at the end of pre-training
+        # Unanswered queries of a round the teacher raised in: read from SQLite on first use.
+        self._interrupted: list[tuple[int, tuple[EpisodeRecord, EpisodeRecord]]] | None = None
         self.fidelity_judge = intent_source(teacher)
 
     @property
@@ -111,9 +115,26 @@ class PreferenceLoop:
         if self.round_due:
             self.round_due, self.schedule.episodes_since_round = False, 0
             k = min(self.config.stage1_scores, self.config.max_feedback - self.feedback_used)
-        if k <= 0:
+        if k <= 0 and not self.interrupted_queries():
             return metrics, None
-        return metrics, self.preference_round(k)
+        return metrics, self.preference_round(max(k, 0))
+
+    def interrupted_queries(self) -> list[tuple[int, tuple[EpisodeRecord, EpisodeRecord]]]:
+        """Stored queries without an answer whose two episodes the loop still holds, with their
+        segments: a round the teacher raised in (the checkpoint written then keeps its
+        episodes). After a kill the episodes are gone, and those queries are never asked."""
+        if self._interrupted is None:
+            records, length = dict(self.candidates), self.config.segment_length
+            self._interrupted = []
+            for query_id in self.buffer.unanswered():
+                (episode_a, start_a), (episode_b, start_b) = self.buffer.origins(query_id)
+                if episode_a in records and episode_b in records:
+                    pair = (
+                        segment(records[episode_a], start_a, length),
+                        segment(records[episode_b], start_b, length),
+                    )
+                    self._interrupted.append((query_id, pair))
+        return self._interrupted
 
     def _arrays(self, rows: np.ndarray) -> tuple[np.ndarray, ...]:
         """(N, L, dim) states and actions of both sides of candidate rows."""
@@ -138,10 +159,16 @@ class PreferenceLoop:
             if (self.learned.trained)
             else None
         )
-        rows = choose_queries(
-            lengths, k, length, self.rng, self.config.preference_selection, disagreement
+        rows = (
+            choose_queries(
+                lengths, k, length, self.rng, self.config.preference_selection, disagreement
+            )
+            if k > 0
+            else []
         )
-        ids, pairs = [], []
+        carried = self.interrupted_queries()
+        self._interrupted = []
+        ids, pairs = [query_id for query_id, _ in carried], [pair for _, pair in carried]
         for row in rows:
             sides = []
             for side in (0, 2):
