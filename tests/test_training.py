@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from custom_behaviors.cli import main
+from custom_behaviors.reference_episodes import REFERENCE_GROUPS
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.training import config as config_module
 from custom_behaviors.training.agents import relabel_replay_buffer
@@ -43,6 +44,8 @@ TINY = [
     "5",
     "--record-every",
     "0",
+    "--reference-episodes",
+    "0",  # the reference episodes take seconds a run; tested on their own
     "--quiet",
     # One torch thread: small nets on two crawl beside any other busy process (1.3x slower
     # measured beside a sweep), and the suite runs close to its 10 minutes.
@@ -62,6 +65,7 @@ def tiny_config(**overrides: object) -> TrainConfig:
         net_width=32,
         reward_updates=5,
         record_every=0,
+        reference_episodes=0,
         threads=1,
     )
     values.update(overrides)
@@ -75,7 +79,8 @@ def test_train_writes_a_complete_run_directory(
     run_dir = tmp_path / "run"
     (tmp_path / "tmp").mkdir()
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
-    assert main(["train", "--teacher", "side_press", "--run-dir", str(run_dir), *TINY]) == 0
+    args = [*TINY, "--reference-episodes", "1"]
+    assert main(["train", "--teacher", "side_press", "--run-dir", str(run_dir), *args]) == 0
     out = capsys.readouterr().out
     assert "style success" in out and "side_press" in out
     run = RunDirectory.open(run_dir)
@@ -97,6 +102,10 @@ def test_train_writes_a_complete_run_directory(
     evals = run.metrics("eval")
     assert [e["env_steps"] for e in evals] == [600, 1200]
     assert {"success", "style_success", "teacher_score", "scores_used"} <= set(evals[-1])
+    # The reference ranking comes once r_theta is trained (the round at 1000), not before.
+    assert "reference_fidelity" not in evals[0]
+    assert -1 <= evals[-1]["reference_fidelity"] <= 1
+    assert evals[-1]["reference_first"] in {group.name for group in REFERENCE_GROUPS}
     with ScoringBuffer(run.scores_path) as buffer:
         # Stage 1: 5 of every 10 episodes.
         assert buffer.num_scores_given == 5

@@ -196,6 +196,11 @@ class TrainConfig:
     eval_episodes: int = _setting(20, "episodes per evaluation")
     record_every: int = _setting(1, "record every Nth evaluation to rerun (0: never)")
     record_episodes: int = _setting(2, "evaluation episodes recorded each time")
+    reference_episodes: int = _setting(
+        1,
+        "episodes per check-teacher reference group that the learned reward ranks at each "
+        "evaluation (scripted teachers; 0: none)",
+    )
     checkpoint_every: int = _setting(5_000, "env steps between checkpoints (resume points)")
     threads: int = _setting(
         2, "torch threads: 2 is ~1.2x faster for one run here; give 1 to runs side by side"
@@ -239,6 +244,7 @@ class TrainConfig:
             "reward_updates",
             "record_every",
             "record_episodes",
+            "reference_episodes",
         ):
             if getattr(self, name) < 0:
                 raise UserError(

@@ -9,6 +9,7 @@ import shutil
 import time
 from collections.abc import Callable
 from dataclasses import asdict
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +40,7 @@ from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.evaluation import TeacherMetrics, judge, run_policy
 from custom_behaviors.training.feedback_env import FeedbackEnv
 from custom_behaviors.training.feedback_setup import make_feedback
+from custom_behaviors.training.reference_ranking import ReferenceRanking, make_reference_ranking
 from custom_behaviors.training.replay_checkpoint import load_replay_buffer, save_replay_buffer
 from custom_behaviors.training.rewards import (
     SparseReward,
@@ -205,6 +207,7 @@ class Trainer:
             "feedback_kind": self.loop.feedback_kind,
             "wall_seconds": round(self.wall_seconds, 1),
             **asdict(metrics),
+            **self.reference_metrics(),
         }
         self.run.log("eval", **self.last_eval)
         met = (
@@ -218,6 +221,18 @@ class Trainer:
             self.record(steps, episodes[: self.config.record_episodes])
         self.evaluations += 1
         return metrics
+
+    @cached_property
+    def reference_ranking(self) -> ReferenceRanking | None:
+        """Built at first use, the first evaluation with a trained r_theta: its reference
+        episodes take a few seconds to run."""
+        return make_reference_ranking(self.config, intent_source(self.judge_teacher))
+
+    def reference_metrics(self) -> dict[str, Any]:
+        """How r_theta ranks the reference episodes (reference_ranking.py), once trained."""
+        if not self.learned.trained or self.reference_ranking is None:
+            return {}
+        return self.reference_ranking(self.learned.model)
 
     def record(self, steps: int, episodes: list[EpisodeRecord]) -> None:
         # A noisy teacher's intent is its wrapped teacher's; a person has none, and the
