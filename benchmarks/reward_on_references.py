@@ -4,8 +4,10 @@ A run's `reward_fidelity` ranks the episodes its own policy made: once the polic
 near one behaviour, that says little about how the reward ranks the behaviour the teacher
 wants. This scores the fixed reference episodes of `check-teacher` (random actions, both
 styles' presses, a tilt sweep, slow, light and hard presses, late and brief presses, a hover)
-with each run's final reward model, beside the teacher's own score of them. The last line is
-the Kendall tau between learned returns and the teacher's scores over every reference episode.
+with each run's final reward model, beside the teacher's own score of them (training logs the
+same ranking at every evaluation: custom_behaviors/training/reference_ranking.py). The last line
+is the Kendall tau between learned returns and the teacher's scores over every reference
+episode.
 
     python benchmarks/reward_on_references.py RUN [RUN ...] [--teacher NAME]
 
@@ -18,13 +20,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
-
-from custom_behaviors.env import RobotTaskEnv
-from custom_behaviors.reference_episodes import REFERENCE_GROUPS, reference_episodes
 from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.reward_learning.reward_ensemble import load_reward_model
 from custom_behaviors.teacher import load_teacher
+from custom_behaviors.training.reference_ranking import ReferenceRanking
 from custom_behaviors.training.run_directory import RunDirectory
 from custom_behaviors.training.summary import format_table
 
@@ -34,47 +33,31 @@ def main() -> None:
     parser.add_argument("runs", nargs="+", type=Path, help="run directories")
     parser.add_argument("--teacher", help="who scores the references (default: each run's own)")
     parser.add_argument("--episodes", type=int, default=3, help="episodes per reference group")
-    parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     runs = [RunDirectory.open(path) for path in args.runs]
     judges = [args.teacher or run.config().teacher for run in runs]
-    teachers = {name: load_teacher(name) for name in dict.fromkeys(judges)}
+    # The product's own ranking (logged at every evaluation), one per judge: the same episodes.
+    rankings = {name: ReferenceRanking(load_teacher(name), args.episodes) for name in judges}
+    any_ranking = next(iter(rankings.values()))
     models = [load_reward_model(run.path / "reward_model.pt") for run in runs]
+    returns = [any_ranking.returns(model) for model in models]
+    means = [any_ranking.group_means(values) for values in returns]
+    scores = {name: ranking.group_means(ranking.scores) for name, ranking in rankings.items()}
 
-    env = RobotTaskEnv()
-    scores: dict[str, dict[str, list[float]]] = {name: {} for name in teachers}
-    returns: dict[str, list[list[float]]] = {}
-    for group, record in reference_episodes(env, REFERENCE_GROUPS, args.episodes, args.seed):
-        for name, teacher in teachers.items():
-            scores[name].setdefault(group.name, []).append(teacher.score(record))
-        learned = [
-            float(m.predict_rewards(record.observations, record.actions).sum()) for m in models
-        ]
-        returns.setdefault(group.name, []).append(learned)
-    env.close()
-
-    groups = list(returns)
-    mean_returns = np.array([np.mean(returns[group], axis=0) for group in groups])
     rows = [
         [group]
-        + [f"{np.mean(scores[name][group]):.2f}" for name in teachers]
-        + [f"{value:.1f}" for value in mean_returns[index]]
-        for index, group in enumerate(groups)
+        + [f"{scores[name][group]:.2f}" for name in rankings]
+        + [f"{run_means[group]:.1f}" for run_means in means]
+        for group in means[0]
     ]
-    # Over every reference episode, each run against the teacher it learned from (or --teacher).
-    flat_returns = np.array([r for group in groups for r in returns[group]])
-    taus = [
-        kendall_tau_b(flat_returns[:, n], [s for g in groups for s in scores[judge][g]])
-        for n, judge in enumerate(judges)
-    ]
-    blank = ["-"] * len(teachers)
-    rows.append(["Kendall tau", *blank, *(f"{tau:.2f}" for tau in taus)])
-    print(f"learned returns, mean of {args.episodes} reference episodes a group (seed {args.seed})")
+    taus = [kendall_tau_b(values, rankings[judge].scores) for values, judge in zip(returns, judges)]
+    rows.append(["Kendall tau", *["-"] * len(rankings), *(f"{tau:.2f}" for tau in taus)])
+    print(f"learned returns, mean of {args.episodes} reference episodes a group")
     names = [f"run {n + 1}" for n in range(len(runs))]
     for n, (name, run) in enumerate(zip(names, runs, strict=True)):
-        first = groups[int(np.argmax(mean_returns[:, n]))]
+        first = max(means[n], key=means[n].__getitem__)
         print(f"{name}: {run.path} (judged by {judges[n]}; ranks {first!r} first)")
-    print(format_table(["group", *(f"{name} score" for name in teachers), *names], rows))
+    print(format_table(["group", *(f"{name} score" for name in rankings), *names], rows))
 
 
 if __name__ == "__main__":

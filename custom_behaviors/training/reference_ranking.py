@@ -50,20 +50,28 @@ class ReferenceRanking:
         self.groups = [group.name for group, _ in self.episodes]
         self.scores = np.array([judge.score(record) for _, record in self.episodes])
 
-    def __call__(self, model: ReturnModel) -> dict[str, Any]:
-        returns = np.array(
+    def returns(self, model: ReturnModel) -> np.ndarray:
+        """r_theta's return of each reference episode, in `episodes` order."""
+        return np.array(
             [
                 float(model.predict_rewards(record.observations, record.actions).sum())
                 for _, record in self.episodes
             ]
         )
-        names = list(dict.fromkeys(self.groups))
-        members = [np.array([g == name for g in self.groups]) for name in names]
-        first = int(np.argmax([returns[member].mean() for member in members]))
+
+    def group_means(self, values: np.ndarray) -> dict[str, float]:
+        """The mean of per-episode `values` (returns, scores) over each group, in set order."""
+        groups = np.array(self.groups)
+        return {name: float(values[groups == name].mean()) for name in dict.fromkeys(self.groups)}
+
+    def __call__(self, model: ReturnModel) -> dict[str, Any]:
+        returns = self.returns(model)
+        means = self.group_means(returns)
+        first = max(means, key=means.__getitem__)
         return {
             "reference_fidelity": kendall_tau_b(returns, self.scores),
-            "reference_first": names[first],
-            "reference_first_score": round(float(self.scores[members[first]].mean()), 2),
+            "reference_first": first,
+            "reference_first_score": round(self.group_means(self.scores)[first], 2),
         }
 
 
