@@ -42,7 +42,7 @@ RESUME_EXTENDS = ("total_steps", "max_feedback")  # the budgets a resumed run ma
 def _train(args: argparse.Namespace) -> int:
     from custom_behaviors.training.preflight import check_plugins
     from custom_behaviors.training.run_directory import RunDirectory
-    from custom_behaviors.training.summary import stop_line, summary_table
+    from custom_behaviors.training.summary import reference_line, stop_line, summary_table
     from custom_behaviors.training.thread_advice import busy_cores, busy_machine_note
     from custom_behaviors.training.trainer import Trainer
 
@@ -108,6 +108,8 @@ def _train(args: argparse.Namespace) -> int:
         ) from None
     print(summary_table([summary]))
     print(stop_line(summary, trainer.config))
+    if (line := reference_line(summary)) is not None:
+        print(line)
     return 0
 
 

@@ -83,6 +83,7 @@ def test_train_writes_a_complete_run_directory(
     assert main(["train", "--teacher", "side_press", "--run-dir", str(run_dir), *args]) == 0
     out = capsys.readouterr().out
     assert "style success" in out and "side_press" in out
+    assert "learned reward: ranks '" in out and "reference fidelity" in out
     run = RunDirectory.open(run_dir)
     assert run.config().teacher == "side_press" and run.config().total_steps == 1200
     for name in (

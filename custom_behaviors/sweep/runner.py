@@ -83,11 +83,14 @@ def result_line(name: str, path: Path) -> str:
     if not summaries:
         return f"{name}: no summary"
     s = summaries[-1]
-    return (
+    line = (
         f"{name}: style success {s['style_success']:.0%}, success {s['success']:.0%}, "
         f"teacher score {s['teacher_score']:.1f}, {s['env_steps']} env steps, "
         f"{feedback_cell(s)}, {s['wall_seconds']:.0f} s"
     )
+    if "reference_first" in s:  # what its learned reward puts first (reference_ranking.py)
+        line += f"; its reward ranks {s['reference_first']!r} first"
+    return line
 
 
 def _progress_callback(total: int, done: int, out: Path) -> Any:

@@ -68,3 +68,15 @@ def stop_line(summary: dict[str, Any], config: TrainConfig) -> str:
             f"(--full-budget trains all --total-steps)"
         )
     return f"stopped at {steps} env steps: the step budget (--total-steps {config.total_steps})"
+
+
+def reference_line(summary: dict[str, Any]) -> str | None:
+    """What the learned reward puts first among the reference episodes, in one line (None
+    where the run logs no reference ranking: reference_ranking.py says when)."""
+    if "reference_first" not in summary:
+        return None
+    return (
+        f"learned reward: ranks {summary['reference_first']!r} first of the reference episodes "
+        f"(the teacher scores it {summary['reference_first_score']:.1f}); "
+        f"reference fidelity {summary['reference_fidelity']:.2f}"
+    )
