@@ -471,3 +471,22 @@ def test_a_finished_seed_holds_its_last_value_and_a_running_one_is_left_out() ->
     x, median, low, high = seed_band([done, running, slow], "env_steps", [True, False, False])
     assert list(x) == [5, 10]
     assert list(median) == [0.0, 0.75] and list(low) == [0.0, 0.5] and list(high) == [1.0, 1.0]
+
+
+def test_a_finished_trials_line_says_what_its_reward_ranks_first(tmp_path: Path) -> None:
+    run = RunDirectory.create(tmp_path / "trial", TrainConfig(teacher="side_press"))
+    summary = dict(
+        env_steps=5000,
+        scores_used=25,
+        feedback_used=25,
+        feedback_kind="scores",
+        wall_seconds=60.0,
+        success=1.0,
+        style_success=0.9,
+        teacher_score=8.0,
+    )
+    run.log("summary", **summary)
+    assert "its reward ranks" not in runner.result_line("t", run.path)  # none logged: none said
+    run.log("summary", **summary, reference_first="hover", reference_first_score=0.8)
+    line = runner.result_line("t", run.path)
+    assert line.startswith("t: style success 90%") and line.endswith("ranks 'hover' first")
