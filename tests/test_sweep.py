@@ -490,3 +490,36 @@ def test_a_finished_trials_line_says_what_its_reward_ranks_first(tmp_path: Path)
     run.log("summary", **summary, reference_first="hover", reference_first_score=0.8)
     line = runner.result_line("t", run.path)
     assert line.startswith("t: style success 90%") and line.endswith("ranks 'hover' first")
+
+
+def test_the_report_says_what_the_final_rewards_rank_first(
+    partial_sweep: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = partial_sweep
+    assert main(["sweep-report", str(out), "--cross-episodes", "3"]) == 0
+    assert "final reward ranks first" not in capsys.readouterr().out  # no trial logged it
+    ranked = {"seed0": ("hover", 3.8, -0.25), "seed1": ("side_press style", 10.0, 0.5)}
+    for seed, (group, score, fidelity) in ranked.items():
+        RunDirectory(out / "trials" / f"label_mode=adaptive-{seed}").log(
+            "eval",
+            env_steps=3000,
+            scores_used=20,
+            wall_seconds=300.0,
+            teacher="side_press",
+            success=1.0,
+            style_success=1.0,
+            teacher_score=9.0,
+            reference_first=group,
+            reference_first_score=score,
+            reference_fidelity=fidelity,
+        )
+    assert main(["sweep-report", str(out), "--cross-episodes", "3"]) == 0
+    text = capsys.readouterr().out.split("\n\n")[2]
+    rows = {row[0]: " ".join(row[1:]) for row in table_rows(text)}
+    # Finished seeds only: the running seed 2 and hard's running seed 0 logged none.
+    assert (
+        rows["label_mode=adaptive"]
+        == "hover (1), side_press style (1) 6.9 (3.8-10.0) 0.12 (-0.25 to 0.50)"
+    )
+    assert rows["label_mode=hard"] == "- - -"
+    assert "final reward ranks first:" in (out / "report.txt").read_text()

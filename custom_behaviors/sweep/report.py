@@ -42,6 +42,9 @@ class SettingResult:
     # counts seeds that have not run.
     first_success: list[dict[str, Any]] = field(default_factory=list)
     final: dict[str, list[float]] = field(default_factory=dict)  # teacher -> per finished seed
+    # Per finished seed whose last evaluation logged it: the reference group its final reward
+    # ranks first, the teacher's score of that group, and the reference fidelity.
+    reference: list[tuple[str, float, float]] = field(default_factory=list)
 
 
 def collect(out: Path, cross_episodes: int, target: float = STYLE_TARGET) -> list[SettingResult]:
@@ -66,6 +69,15 @@ def collect(out: Path, cross_episodes: int, target: float = STYLE_TARGET) -> lis
                 figures = {evaluations[-1]["teacher"]: evaluations[-1]["style_success"]}
             for teacher, value in figures.items():
                 result.final.setdefault(teacher, []).append(value)
+            last = evaluations[-1] if evaluations else {}
+            if "reference_first" in last:
+                result.reference.append(
+                    (
+                        last["reference_first"],
+                        last["reference_first_score"],
+                        last["reference_fidelity"],
+                    )
+                )
     return list(results.values())
 
 
@@ -75,15 +87,16 @@ def evaluation_history(path: Path) -> list[dict[str, Any]]:
     return [latest[steps] for steps in sorted(latest)]
 
 
-def spread(values: Sequence[float], unit: str = "", percent: bool = False) -> str:
-    """`median (min-max)`, or `-` when no seed has the figure."""
+def spread(values: Sequence[float], unit: str = "", percent: bool = False, digits: int = 0) -> str:
+    """`median (min-max)` to `digits` decimals, or `-` when no seed has the figure."""
     if not values:
         return "-"
     scale, unit = (100.0, "%") if percent else (1.0, unit)
-    low, mid, high = (scale * float(f(values)) for f in (np.min, np.median, np.max))
+    low, mid, high = (f"{scale * float(f(values)):.{digits}f}" for f in (np.min, np.median, np.max))
     if low == high:
-        return f"{mid:.0f}{unit}"
-    return f"{mid:.0f}{unit} ({low:.0f}-{high:.0f}{unit})"
+        return f"{mid}{unit}"
+    between = " to " if low.startswith("-") else "-"  # "-0.25-0.50" would read as a range of two
+    return f"{mid}{unit} ({low}{between}{high}{unit})"
 
 
 def feedback_used(row: dict[str, Any]) -> int:
@@ -142,6 +155,27 @@ def feedback_table(results: Sequence[SettingResult], points: Sequence[int]) -> s
     return format_table(header, rows)
 
 
+def reference_table(results: Sequence[SettingResult]) -> str | None:
+    """What the finished seeds' final rewards rank first of the reference episodes
+    (training/reference_ranking.py); None if no trial logged it (older runs, a person)."""
+    if not any(r.reference for r in results):
+        return None
+    header = ("setting", "final reward ranks first", "teacher score of it", "reference fidelity")
+    rows = []
+    for r in results:
+        groups = [group for group, _, _ in r.reference]
+        counts = sorted({g: groups.count(g) for g in groups}.items(), key=lambda kv: -kv[1])
+        rows.append(
+            (
+                r.name,
+                ", ".join(f"{group} ({count})" for group, count in counts) or "-",
+                spread([score for _, score, _ in r.reference], digits=1),
+                spread([fidelity for _, _, fidelity in r.reference], digits=2),
+            )
+        )
+    return format_table(header, rows)
+
+
 def write_report(
     out: Path,
     cross_episodes: int,
@@ -167,6 +201,15 @@ def write_report(
             "\n\nat N feedback: style success at each seed's latest evaluation with at most N "
             "feedback items used, median (min-max) [seeds counted]; a seed still running is "
             "counted once it has used N, a finished one that used fewer keeps its final value"
+        )
+    references = reference_table(results)
+    if references is not None:
+        text += "\n\n" + references
+        note += (
+            "\n\nfinal reward ranks first: of the reference episodes check-teacher runs, the "
+            "group with the highest mean learned return at each finished seed's last evaluation "
+            "(seeds in brackets); teacher score of it and reference fidelity (Kendall tau "
+            "against the teacher over all of them): median (min-max) over those seeds"
         )
     report, curves = Path(out) / REPORT_FILE, Path(out) / CURVES_FILE
     report.write_text(
