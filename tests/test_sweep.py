@@ -473,21 +473,27 @@ def test_a_finished_seed_holds_its_last_value_and_a_running_one_is_left_out() ->
     assert list(median) == [0.0, 0.75] and list(low) == [0.0, 0.5] and list(high) == [1.0, 1.0]
 
 
-def test_a_finished_trials_line_says_what_its_reward_ranks_first(tmp_path: Path) -> None:
-    run = RunDirectory.create(tmp_path / "trial", TrainConfig(teacher="side_press"))
-    summary = dict(
+def run_figures(**overrides: object) -> dict[str, object]:
+    """An evaluation's or a summary's figures as training logs them."""
+    figures = dict(
         env_steps=5000,
         scores_used=25,
         feedback_used=25,
         feedback_kind="scores",
         wall_seconds=60.0,
+        teacher="side_press",
         success=1.0,
         style_success=0.9,
         teacher_score=8.0,
     )
-    run.log("summary", **summary)
+    return {**figures, **overrides}
+
+
+def test_a_finished_trials_line_says_what_its_reward_ranks_first(tmp_path: Path) -> None:
+    run = RunDirectory.create(tmp_path / "trial", TrainConfig(teacher="side_press"))
+    run.log("summary", **run_figures())
     assert "its reward ranks" not in runner.result_line("t", run.path)  # none logged: none said
-    run.log("summary", **summary, reference_first="hover", reference_first_score=0.8)
+    run.log("summary", **run_figures(reference_first="hover", reference_first_score=0.8))
     line = runner.result_line("t", run.path)
     assert line.startswith("t: style success 90%") and line.endswith("ranks 'hover' first")
 
@@ -500,19 +506,13 @@ def test_the_report_says_what_the_final_rewards_rank_first(
     assert "final reward ranks first" not in capsys.readouterr().out  # no trial logged it
     ranked = {"seed0": ("hover", 3.8, -0.25), "seed1": ("side_press style", 10.0, 0.5)}
     for seed, (group, score, fidelity) in ranked.items():
-        RunDirectory(out / "trials" / f"label_mode=adaptive-{seed}").log(
-            "eval",
+        figures = run_figures(
             env_steps=3000,
-            scores_used=20,
-            wall_seconds=300.0,
-            teacher="side_press",
-            success=1.0,
-            style_success=1.0,
-            teacher_score=9.0,
             reference_first=group,
             reference_first_score=score,
             reference_fidelity=fidelity,
         )
+        RunDirectory(out / "trials" / f"label_mode=adaptive-{seed}").log("eval", **figures)
     assert main(["sweep-report", str(out), "--cross-episodes", "3"]) == 0
     text = capsys.readouterr().out.split("\n\n")[2]
     rows = {row[0]: " ".join(row[1:]) for row in table_rows(text)}
