@@ -13,6 +13,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import tomllib
 
@@ -523,3 +524,26 @@ def test_the_report_says_what_the_final_rewards_rank_first(
     )
     assert rows["label_mode=hard"] == "- - -"
     assert "final reward ranks first:" in (out / "report.txt").read_text()
+
+
+def test_a_trial_cut_before_its_first_checkpoint_starts_clean_and_keeps_the_cut_start(
+    tmp_path: Path,
+) -> None:
+    from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
+    from custom_behaviors.sweep.trial import open_trainer
+
+    path = tmp_path / "trials" / "base-seed0"
+    config = TrainConfig.from_settings({"teacher": "side_press", "threads": 1})
+    run = RunDirectory.create(path, config)
+    with ScoringBuffer(run.scores_path) as buffer:  # a round's score, then the sweep was stopped
+        trajectory = buffer.add_trajectory(np.zeros((3, 26)), np.zeros((3, 3)), {})
+        buffer.record_score(trajectory, 4.0, "side_press")
+    trainer = open_trainer(path, config)
+    try:
+        assert trainer.loop.scores_used == 0 and trainer.agent.num_timesteps == 0  # clean
+    finally:
+        trainer.close()
+    aside = tmp_path / "trials" / "base-seed0.cut-start"
+    with ScoringBuffer(aside / "scores.sqlite") as buffer:
+        assert buffer.num_scores_given == 1  # set aside, not deleted
+    assert (path / "config.json").is_file()

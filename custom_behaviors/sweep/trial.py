@@ -4,7 +4,9 @@ The resume logic lives here, not in Tune: a trial is idempotent per run director
 run (its metrics.jsonl has a "summary" line) is left alone, an unfinished one resumes from its
 checkpoint, a missing one starts. So a killed sweep, started again, loses at most the steps
 since each running trial's last checkpoint, and `train --resume`, `eval` and `view` work on any
-trial because it is nothing but a run directory.
+trial because it is nothing but a run directory. A trial stopped before its first checkpoint
+starts again clean (a scripted teacher's scores cost nothing to give again), its cut start
+moved aside, not deleted.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from typing import Any
 
 from custom_behaviors.errors import UserError
 from custom_behaviors.sweep.cross_check import cross_style_success
+from custom_behaviors.teacher import load_teacher_class
 from custom_behaviors.training import run_directory as layout
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.run_directory import RunDirectory
@@ -71,7 +74,13 @@ def open_trainer(path: Path, config: TrainConfig) -> Any:
     from custom_behaviors.training.trainer import Trainer
 
     if (path / layout.CONFIG).is_file():
-        return Trainer.resume(RunDirectory.open(path), show_progress=False)
+        run = RunDirectory.open(path)
+        if run.latest_checkpoint() is not None or _interactive(run.config().teacher):
+            return Trainer.resume(run, show_progress=False)
+        # Stopped before its first checkpoint: resumed, the agent would start over with the
+        # scores of the cut start, a head start no other seed had (benchmarks/README.md,
+        # CrossQ, session 15). A person's scores are never set aside.
+        path.rename(set_aside_path(path))
     if path.is_dir():
         leftovers = [entry.name for entry in path.iterdir()]
         if set(leftovers) - {"config.partial"}:
@@ -81,6 +90,19 @@ def open_trainer(path: Path, config: TrainConfig) -> Any:
             )
         shutil.rmtree(path)  # killed while writing its config: nothing was trained yet
     return Trainer(config, RunDirectory.create(path, config), show_progress=False)
+
+
+def _interactive(teacher: str) -> bool:
+    return bool(getattr(load_teacher_class(teacher), "interactive", False))
+
+
+def set_aside_path(path: Path) -> Path:
+    """A free name beside `path` for a trial's cut start: NAME.cut-start, .cut-start-2, ..."""
+    candidate, number = path.with_name(f"{path.name}.cut-start"), 1
+    while candidate.exists():
+        number += 1
+        candidate = path.with_name(f"{path.name}.cut-start-{number}")
+    return candidate
 
 
 def _reportable(metrics: dict[str, Any]) -> dict[str, Any]:
