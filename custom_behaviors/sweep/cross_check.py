@@ -28,9 +28,7 @@ ENV_ID = "custom_behaviors/PushButton-v0"  # registered by the package, as gymna
 def installed_teachers() -> list[str]:
     """The installed teachers that can judge an episode alone (not a person at the page)."""
     return [
-        name
-        for name in registry.registered("teachers")
-        if not getattr(load_teacher_class(name), "interactive", False)
+        name for name in registry.registered("teachers") if not load_teacher_class(name).interactive
     ]
 
 

@@ -75,7 +75,10 @@ def open_trainer(path: Path, config: TrainConfig) -> Any:
 
     if (path / layout.CONFIG).is_file():
         run = RunDirectory.open(path)
-        if run.latest_checkpoint() is not None or _interactive(run.config().teacher):
+        if (
+            run.latest_checkpoint() is not None
+            or load_teacher_class(run.config().teacher).interactive
+        ):
             return Trainer.resume(run, show_progress=False)
         # Stopped before its first checkpoint: resumed, the agent would start over with the
         # scores of the cut start, a head start no other seed had (benchmarks/README.md,
@@ -90,10 +93,6 @@ def open_trainer(path: Path, config: TrainConfig) -> Any:
             )
         shutil.rmtree(path)  # killed while writing its config: nothing was trained yet
     return Trainer(config, RunDirectory.create(path, config), show_progress=False)
-
-
-def _interactive(teacher: str) -> bool:
-    return bool(getattr(load_teacher_class(teacher), "interactive", False))
 
 
 def set_aside_path(path: Path) -> Path:
