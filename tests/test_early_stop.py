@@ -66,6 +66,25 @@ def test_a_satisfied_teacher_ends_the_run_and_resume_needs_a_new_budget(
 
 
 @pytest.mark.slow
+def test_a_met_threshold_is_confirmed_confirm_after_steps_on_also_across_a_resume(
+    tmp_path: Path, happy: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run_dir = tmp_path / "run"
+    # The budget ends at the first met evaluation, before its confirmation is due.
+    args = ["--run-dir", str(run_dir), "--confirm-after", "100", *_tiny(300)]
+    assert main(["train", "--teacher", happy, *args]) == 0
+    assert "the step budget" in capsys.readouterr().out
+    run = RunDirectory.open(run_dir)
+    assert [e["env_steps"] for e in run.metrics("eval")] == [300]
+
+    # Resumed, the confirmation is still due at 400, not at the next regular evaluation (600).
+    assert main(["train", "--resume", str(run_dir), "--total-steps", "1200", "--quiet"]) == 0
+    assert "stopped at 400 env steps" in capsys.readouterr().out
+    assert [e["env_steps"] for e in run.metrics("eval")] == [300, 400]
+    assert run.finished()["stopped"] == "satisfied"
+
+
+@pytest.mark.slow
 def test_full_budget_trains_every_step(
     tmp_path: Path, happy: str, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -40,7 +40,7 @@ class TrainingCallback(BaseCallback):
             trainer.run.log("episode", env_steps=steps, **episode)
             if scoring is not None:
                 self._scoring = {"env_steps": steps, **scoring}
-        if steps % trainer.config.eval_every == 0:
+        if trainer.evaluation_due(steps):
             trainer.evaluate(steps)
         if steps % trainer.config.checkpoint_every == 0:
             self._checkpoint_due = steps

@@ -30,6 +30,7 @@ class CheckpointState:
     loop: dict[str, Any]  # FeedbackLoop.state_dict()
     reward: dict[str, Any]  # LearnedReward.state_dict()
     teacher: dict[str, Any] | None  # the imperfect teacher's state_dict(), None for a plain one
+    confirm_at: int | None = None  # env steps of the evaluation due to confirm a met threshold
     format: int = STATE_FORMAT
 
     def to_json(self) -> dict[str, Any]:

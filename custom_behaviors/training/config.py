@@ -66,6 +66,11 @@ class TrainConfig:
         "(0: train all --total-steps)",
     )
     stop_evaluations: int = _setting(2, "evaluations in a row that must reach --stop-style-success")
+    confirm_after: int = _setting(
+        1_000,
+        "env steps from an evaluation that meets --stop-style-success to the one that confirms "
+        "it (0: the next regular evaluation, --eval-every later)",
+    )
     feedback: str = _setting(
         "scores",
         "what the teacher gives: 0-10 scores of whole episodes (the paper's method) or pairwise "
@@ -242,6 +247,7 @@ class TrainConfig:
             "max_feedback",
             "warmup_steps",
             "reward_updates",
+            "confirm_after",
             "record_every",
             "record_episodes",
             "reference_episodes",
@@ -276,10 +282,12 @@ class TrainConfig:
         if unknown:
             raise UserError(f"unknown settings {sorted(unknown)} in the run's config")
         # Settings that came later, as the runs written before them behaved: r_theta as it is,
-        # the whole step budget, no exploration bonus, fp32 reward updates.
+        # the whole step budget, no exploration bonus, fp32 reward updates, confirmations at
+        # the next regular evaluation.
         old = {
             "reward_scaling": "none",
             "stop_style_success": 0.0,
+            "confirm_after": 0,
             "exploration_bonus": 0.0,
             "reward_precision": "fp32",
         }

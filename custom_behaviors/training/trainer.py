@@ -84,6 +84,7 @@ class Trainer:
         self.last_eval: dict[str, Any] = {}
         self.evaluations = 0
         self.satisfied_streak = 0  # evaluations in a row at or above config.stop_style_success
+        self.confirm_at: int | None = None  # an extra evaluation's env steps: see `evaluate`
         self.bar: tqdm | None = None
         # Called with each evaluation's metrics as it is logged (a sweep reports them to Tune).
         self.evaluation_listeners: list[Callable[[dict[str, Any]], None]] = []
@@ -140,6 +141,7 @@ class Trainer:
         self.elapsed_before = state.wall_seconds
         self.evaluations = state.evaluations
         self.satisfied_streak = state.satisfied_streak
+        self.confirm_at = state.confirm_at
         resume_state = exact_resume.load(checkpoint / exact_resume.RESUME_STATE_FILE)
         if resume_state is None:  # an older checkpoint: it resumes as before, not exactly
             return True
@@ -169,6 +171,7 @@ class Trainer:
             wall_seconds=self.wall_seconds,
             evaluations=self.evaluations,
             satisfied_streak=self.satisfied_streak,
+            confirm_at=self.confirm_at,
             loop=self.loop.state_dict(),
             reward=self.learned.state_dict(),
             teacher=self.teacher.state_dict()
@@ -215,6 +218,13 @@ class Trainer:
             and metrics.style_success >= self.config.stop_style_success
         )
         self.satisfied_streak = self.satisfied_streak + 1 if met else 0
+        # A met threshold is confirmed --confirm-after steps on, not a whole --eval-every: the
+        # user waits less for a run that is done, and the policy still trains in between, so
+        # the confirmation is of a policy that keeps the style, not of the same one twice.
+        confirming = 0 < self.satisfied_streak < self.config.stop_evaluations
+        self.confirm_at = (
+            steps + self.config.confirm_after if confirming and self.config.confirm_after else None
+        )
         for listener in self.evaluation_listeners:
             listener(self.last_eval)
         if self.config.record_every and self.evaluations % self.config.record_every == 0:
@@ -254,6 +264,9 @@ class Trainer:
             self.env.robot.joint_names,
             task_shapes=self.env.task.scene_shapes(),
         )
+
+    def evaluation_due(self, steps: int) -> bool:
+        return steps % self.config.eval_every == 0 or steps == self.confirm_at
 
     @property
     def satisfied(self) -> bool:
