@@ -361,8 +361,15 @@ def test_an_archive_keeps_what_the_report_needs_and_counts_as_finished_trials(
     assert main(["sweep-report", str(out), "--cross-episodes", "3"]) == 0
     original = capsys.readouterr().out.split("\n\nreport:")[0]
 
-    assert main(["sweep-archive", str(out), str(dest)]) == 0
-    assert "1 finished trials (label_mode=adaptive-seed0)" in capsys.readouterr().out
+    # The live report counts the running seed 1 at 5 feedback; the archive's, written from the
+    # archived trials, does not.
+    assert main(["sweep-report", str(out), "--at-feedback", "5", "--cross-episodes", "3"]) == 0
+    assert "25% (0-50%) [2]" in capsys.readouterr().out
+    assert main(["sweep-archive", str(out), str(dest), "--at-feedback", "5"]) == 0
+    printed = capsys.readouterr().out
+    assert "1 finished trials (label_mode=adaptive-seed0)" in printed
+    assert "50% [1]" in printed and "50% [1]" in (dest / "report.txt").read_text()
+    assert "[2]" not in (dest / "report.txt").read_text()
     kept = sorted(str(p.relative_to(dest)) for p in dest.rglob("*") if p.is_file())
     assert kept == [
         "curves.png",

@@ -9,32 +9,38 @@ metrics and its cached cross-teacher figures. The archive is itself a sweep fold
 - copied to a new OUT, `custom-behaviors sweep SPEC --out OUT` counts its trials as finished and
   runs only the rest, so a measurement larger than one sitting carries over between checkouts.
 
-Unfinished trials are left out: without their checkpoints they could not resume anyway.
+Unfinished trials are left out: without their checkpoints they could not resume anyway. So the
+report and curves are written anew from the archived trials, not copied: a live sweep's report
+counts its running seeds in the "at N feedback" table, which its archive does not hold.
 """
 
 from __future__ import annotations
 
 import shutil
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from custom_behaviors.errors import UserError
 from custom_behaviors.sweep.cross_check import CACHE
 from custom_behaviors.sweep.out_folder import SWEEP_FILE, read_sweep, read_trials
-from custom_behaviors.sweep.report import CURVES_FILE, REPORT_FILE
 from custom_behaviors.sweep.trial import is_finished, trial_path
 from custom_behaviors.training import run_directory as layout
 
 # Per finished trial: what `sweep-report` reads. The cross-teacher cache stands in for the final
 # model, which it was computed from.
 TRIAL_FILES = (layout.CONFIG, layout.METRICS, CACHE)
-SWEEP_FILES = (SWEEP_FILE, REPORT_FILE, CURVES_FILE)
 
 
-def archive_sweep(out: Path, dest: Path) -> list[str]:
+def archive_sweep(
+    out: Path, dest: Path, write_report: Callable[[Path], Any] | None = None
+) -> list[str]:
     """Copy the light part of sweep `out` to `dest`; returns the names of the trials archived.
 
-    `dest` must not exist, or be an archive of the same spec (it is then brought up to date).
-    Written to a partial folder first, so a failure leaves `dest` as it was.
+    `write_report(folder)` writes the archive's report into it (`report.write_report`, which
+    needs matplotlib; None: no report). `dest` must not exist, or be an archive of the same spec
+    (it is then brought up to date). Written to a partial folder first, so a failure leaves
+    `dest` as it was.
     """
     out, dest = Path(out), Path(dest)
     spec = read_sweep(out)["spec"]  # a clear error for a folder that is not a sweep
@@ -47,9 +53,7 @@ def archive_sweep(out: Path, dest: Path) -> list[str]:
     shutil.rmtree(partial, ignore_errors=True)
     archived = []
     try:
-        for name in SWEEP_FILES:
-            if (out / name).is_file():
-                _copy(out / name, partial / name)
+        _copy(out / SWEEP_FILE, partial / SWEEP_FILE)
         for trial in read_trials(out):
             source = trial_path(out, trial.name)
             if not is_finished(source):
@@ -59,6 +63,8 @@ def archive_sweep(out: Path, dest: Path) -> list[str]:
                 if (source / name).is_file():
                     _copy(source / name, target / name)
             archived.append(trial.name)
+        if write_report is not None:
+            write_report(partial)
         if dest.exists():
             shutil.rmtree(dest)
         partial.rename(dest)

@@ -13,7 +13,7 @@ from typing import Any
 from custom_behaviors.errors import UserError
 
 # report imports neither Ray nor matplotlib at import
-from custom_behaviors.sweep.report import FEEDBACK_POINTS, STYLE_TARGET
+from custom_behaviors.sweep.report import CURVES_FILE, FEEDBACK_POINTS, REPORT_FILE, STYLE_TARGET
 
 CROSS_EPISODES = 20  # episodes of each finished trial's final model per other teacher
 
@@ -54,12 +54,13 @@ def add_sweep_commands(subparsers: Any) -> None:
 
     archive = subparsers.add_parser(
         "sweep-archive",
-        help="copy a sweep's report and finished trials' metrics (no checkpoints) to DEST",
+        help="copy a sweep's finished trials' metrics (no checkpoints) to DEST, with their report",
         description="DEST is a sweep folder of a few hundred KB: sweep-report reads it, and "
         "a sweep started with it as --out runs only the trials it lacks.",
     )
     archive.add_argument("dir", type=Path, metavar="DIR", help="a sweep's --out folder")
     archive.add_argument("dest", type=Path, metavar="DEST", help="a new folder, or its archive")
+    _add_report_options(archive)
     archive.set_defaults(handler=_sweep_archive)
 
 
@@ -135,20 +136,36 @@ def _sweep_report(args: argparse.Namespace) -> int:
 
     _check_counts(args)
     read_sweep(args.dir)  # a clear error for a folder that is not a sweep, before matplotlib
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise UserError('sweep-report needs matplotlib: pip install -e ".[sweep]"') from None
+    _require_matplotlib("sweep-report")
     _print_report(args.dir, args.cross_episodes, args.target, args.at_feedback)
     return 0
 
 
 def _sweep_archive(args: argparse.Namespace) -> int:
     from custom_behaviors.sweep.archive import archive_sweep
+    from custom_behaviors.sweep.out_folder import read_sweep
+    from custom_behaviors.sweep.report import write_report
 
-    archived = archive_sweep(args.dir, args.dest)
+    _check_counts(args)
+    read_sweep(args.dir)  # a clear error for a folder that is not a sweep, before matplotlib
+    _require_matplotlib("sweep-archive")
+
+    tables: list[str] = []
+
+    def report(folder: Path) -> None:  # the archive's own, from its trials (archive.py)
+        tables.append(write_report(folder, args.cross_episodes, args.target, args.at_feedback)[0])
+
+    archived = archive_sweep(args.dir, args.dest, report)
     print(f"{args.dest}: {len(archived)} finished trials ({', '.join(archived) or 'none'})")
+    print(f"\n{tables[0]}\n\nreport: {args.dest / REPORT_FILE}\ncurves: {args.dest / CURVES_FILE}")
     return 0
+
+
+def _require_matplotlib(command: str) -> None:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise UserError(f'{command} needs matplotlib: pip install -e ".[sweep]"') from None
 
 
 def _print_report(
