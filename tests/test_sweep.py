@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -20,7 +21,8 @@ import tomllib
 from custom_behaviors.cli import main
 from custom_behaviors.errors import UserError
 from custom_behaviors.sweep import cross_check, report, runner
-from custom_behaviors.sweep.out_folder import SWEEP_FILE, check_out, write_sweep
+from custom_behaviors.sweep.archive import archive_sweep
+from custom_behaviors.sweep.out_folder import SWEEP_FILE, check_out, read_sweep, write_sweep
 from custom_behaviors.sweep.spec import load_spec, parse_spec
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.run_directory import RunDirectory
@@ -225,8 +227,21 @@ def test_trials_run_under_other_defaults_are_not_resumed_by_the_same_spec(
     err = capsys.readouterr().err
     assert f"trial {trial.name} was run with other settings" in err
     assert "stage2_switch 2.5 there, 5.0 now" in err
+    assert "in the spec's [base] (e.g. stage2_switch = 2.5)" in err
     assert "threads" not in err  # what a resume may change is not a different setting
     assert sorted(str(p) for p in out.rglob("*")) == held
+
+    # The way on: the spec pins the value the trials ran with. A pin to another value is not.
+    wrong = write_spec(tmp_path, GOOD.replace("[grid]", "stage2_switch = 4.0\n[grid]"), "w.toml")
+    assert main(["sweep", str(wrong), "--out", str(out)]) == 2
+    assert "stage2_switch 2.5 there, 4.0 now" in capsys.readouterr().err
+    pinned = write_spec(tmp_path, GOOD.replace("[grid]", "stage2_switch = 2.5\n[grid]"), "p.toml")
+    assert check_out(out, load_spec(pinned), pinned) == ["base"]
+    assert sorted(str(p) for p in out.rglob("*")) == held  # checking writes nothing
+    # Only [base] may move: another grid is another comparison, pinned or not.
+    regrid = pinned.read_text().replace('"adaptive", "hard"', '"adaptive", "soft"')
+    with pytest.raises(UserError, match="differs in base, grid"):
+        check_out(out, parse_spec(tomllib.loads(regrid)), pinned)
 
 
 def test_without_ray_the_sweep_says_how_to_install_it(
@@ -395,6 +410,33 @@ def test_an_archive_keeps_what_the_report_needs_and_counts_as_finished_trials(
     assert "is not an archive of the sweep" in capsys.readouterr().err
     assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".partial")] == []
     assert [p.name for p in other.iterdir()] == ["note.txt"]
+
+
+def test_an_archive_goes_on_from_a_sweep_that_pinned_an_old_default_and_keeps_its_trials(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    for module in (cross_check, report):
+        monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
+    out, dest = tmp_path / "out", tmp_path / "archive"
+    seeds = {"seeds": {"values": [0, 1]}, "grid": {"label_mode": ["adaptive"]}}
+    write_sweep(out, parse_spec(seeds), tmp_path / "spec.toml")
+    fake_trial(out / "trials/label_mode=adaptive-seed0", [(1000, 5, 0.9)], True)
+    archive_sweep(out, dest)
+    # OUT goes on under a spec whose [base] pins what seed 0 ran with (today's default here),
+    # and its seed 0 is being trained on (unfinished) when seed 1 is archived.
+    pinned = parse_spec({**seeds, "base": {"stage2_switch": TrainConfig().stage2_switch}})
+    assert check_out(out, pinned, tmp_path / "pinned.toml") == ["base"]
+    write_sweep(out, pinned, tmp_path / "pinned.toml")
+    fake_trial(out / "trials/label_mode=adaptive-seed1", [(1000, 5, 0.8)], True)
+    shutil.rmtree(out / "trials/label_mode=adaptive-seed0")
+    fake_trial(out / "trials/label_mode=adaptive-seed0", [(1000, 5, 0.9)], False)
+    assert archive_sweep(out, dest) == ["label_mode=adaptive-seed0", "label_mode=adaptive-seed1"]
+    assert read_sweep(dest)["spec"]["base"] == {"stage2_switch": TrainConfig().stage2_switch}
+    # An archive whose trials ran with another value than the pin is another sweep's.
+    other = parse_spec({**seeds, "base": {"stage2_switch": 2.5}})
+    write_sweep(out, other, tmp_path / "other.toml")
+    with pytest.raises(UserError, match="is not an archive of the sweep"):
+        archive_sweep(out, dest)
 
 
 @pytest.mark.slow

@@ -23,7 +23,13 @@ from typing import Any
 
 from custom_behaviors.errors import UserError
 from custom_behaviors.sweep.cross_check import CACHE
-from custom_behaviors.sweep.out_folder import SWEEP_FILE, read_sweep, read_trials
+from custom_behaviors.sweep.out_folder import (
+    SWEEP_FILE,
+    read_sweep,
+    read_trials,
+    spec_differences,
+    trials_resolving_otherwise,
+)
 from custom_behaviors.sweep.trial import is_finished, trial_path
 from custom_behaviors.training import run_directory as layout
 
@@ -38,17 +44,16 @@ def archive_sweep(
     """Copy the light part of sweep `out` to `dest`; returns the names of the trials archived.
 
     `write_report(folder)` writes the archive's report into it (`report.write_report`, which
-    needs matplotlib; None: no report). `dest` must not exist, or be an archive of the same spec
-    (it is then brought up to date). Written to a partial folder first, so a failure leaves
-    `dest` as it was.
+    needs matplotlib; None: no report). `dest` must not exist, or be an archive of the same
+    sweep (it is then brought up to date, keeping the trials it holds that `out` has not
+    finished). Written to a partial folder first, so a failure leaves `dest` as it was.
     """
     out, dest = Path(out), Path(dest)
     spec = read_sweep(out)["spec"]  # a clear error for a folder that is not a sweep
-    if dest.exists():
-        if not (dest / SWEEP_FILE).is_file() or read_sweep(dest)["spec"] != spec:
-            raise UserError(
-                f"{dest} exists and is not an archive of the sweep in {out}: give a new folder"
-            )
+    if dest.exists() and not _is_archive_of(dest, out, spec):
+        raise UserError(
+            f"{dest} exists and is not an archive of the sweep in {out}: give a new folder"
+        )
     partial = dest.with_name(dest.name + ".partial")
     shutil.rmtree(partial, ignore_errors=True)
     archived = []
@@ -57,7 +62,11 @@ def archive_sweep(
         for trial in read_trials(out):
             source = trial_path(out, trial.name)
             if not is_finished(source):
-                continue
+                # A trial archived before and not (or not yet again) finished in OUT, as when
+                # OUT resumes it from an extended budget or was not made from this archive.
+                source = trial_path(dest, trial.name)
+                if not (dest.exists() and is_finished(source)):
+                    continue
             target = trial_path(partial, trial.name)
             for name in TRIAL_FILES:
                 if (source / name).is_file():
@@ -72,6 +81,18 @@ def archive_sweep(
         shutil.rmtree(partial, ignore_errors=True)
         raise
     return archived
+
+
+def _is_archive_of(dest: Path, out: Path, spec: dict[str, Any]) -> bool:
+    """Whether `dest` archives the sweep in `out`: the same spec, or one that `out` went on
+    from with another [base] (see `out_folder`), whose archived trials resolve alike under
+    the spec `out` holds now."""
+    if not (dest / SWEEP_FILE).is_file():
+        return False
+    changed = spec_differences(read_sweep(dest)["spec"], spec)
+    if changed != ["base"]:
+        return changed == []
+    return not trials_resolving_otherwise(dest, read_trials(out))
 
 
 def _copy(source: Path, target: Path) -> None:

@@ -5,8 +5,11 @@
     OUT/tune/                 Tune's own experiment records
     OUT/report.txt, OUT/curves.png   the report
 
-The folder is bound to one spec: a second spec in the same OUT would mix trials that do not
-belong to one comparison, so it is refused; the same spec again resumes the sweep.
+The folder is bound to one comparison: a second spec in the same OUT would mix trials that do
+not belong to one, so it is refused; the same spec again resumes the sweep. A spec that differs
+only in [base] is the same comparison when every trial run so far resolves under it to the
+settings it was run with: that is how a sweep goes on after a default changes (pin the old value
+in [base]), and the folder then holds the new spec.
 """
 
 from __future__ import annotations
@@ -28,26 +31,46 @@ SWEEP_FILE = "sweep.json"
 RUN_TIME_SETTINGS = ("threads", "total_steps")
 
 
-def check_out(out: Path, spec: SweepSpec, source: Path) -> None:
-    """Refuse an OUT that holds something other than this spec's sweep; writes nothing."""
+def check_out(out: Path, spec: SweepSpec, source: Path) -> list[str]:
+    """Refuse an OUT that holds something other than this spec's sweep; writes nothing.
+
+    Returns the sections in which the spec differs from the one OUT was started with: none, or
+    ["base"] when every trial run so far resolves alike under the new one."""
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: is a file, expected a folder for the sweep")
     if not out.is_dir() or not any(out.iterdir()):
-        return
+        return []
     if not (out / SWEEP_FILE).is_file():
         raise UserError(
             f"--out {out}: the folder is not empty and holds no {SWEEP_FILE}, so it is "
             "not a sweep; give an empty or new folder"
         )
-    held, given = _portable_spec(read_sweep(out)["spec"]), _portable_spec(spec.to_dict())
-    if held != given:
-        changed = sorted(key for key in set(held) | set(given) if held.get(key) != given.get(key))
+    changed = spec_differences(read_sweep(out)["spec"], spec.to_dict())
+    if changed not in ([], ["base"]):
         raise UserError(
             f"--out {out} holds a sweep of a different spec (it differs in {', '.join(changed)}): "
             f"{source} would mix its trials with those; give another --out, or the spec it was "
             f"started with (saved in {out / SWEEP_FILE})"
         )
     _check_trials_resolve_alike(out, spec)
+    return changed
+
+
+def spec_differences(held: dict[str, Any], given: dict[str, Any]) -> list[str]:
+    """The sections (base, grid, seeds) in which two specs differ, compared portably."""
+    held, given = _portable_spec(held), _portable_spec(given)
+    return sorted(key for key in set(held) | set(given) if held.get(key) != given.get(key))
+
+
+def settings_differences(held: dict[str, Any], given: dict[str, Any]) -> list[str]:
+    """'KEY HELD there, GIVEN now' for each setting two runs' configs differ in, leaving out
+    what a resume may change (`RUN_TIME_SETTINGS`)."""
+    held, given = _portable_settings(held), _portable_settings(given)
+    return [
+        f"{key} {held.get(key)!r} there, {given.get(key)!r} now"
+        for key in sorted(set(held) | set(given))
+        if key not in RUN_TIME_SETTINGS and held.get(key) != given.get(key)
+    ]
 
 
 def _portable_spec(values: dict[str, Any]) -> dict[str, Any]:
@@ -66,24 +89,30 @@ def _portable_spec(values: dict[str, Any]) -> dict[str, Any]:
 def _check_trials_resolve_alike(out: Path, spec: SweepSpec) -> None:
     """Refuse resuming trials whose runs were made under other defaults: the same spec text
     resolves to other settings once a default changes, and the sweep would mix the two."""
-    for trial in spec.trials():
-        path = trial_path(out, trial.name)
+    for name, held, changed in trials_resolving_otherwise(out, spec.trials())[:1]:
+        raise UserError(
+            f"--out {out}: trial {name} was run with other settings than this spec "
+            f"gives today ({'; '.join(changed)}): a default changed since, or the spec did, "
+            f"and resuming would mix runs of two settings. {_pin_hint(held, changed)}"
+            "The trials here stay as they are"
+        )
+
+
+def trials_resolving_otherwise(
+    folder: Path, trials: list[Trial]
+) -> list[tuple[str, dict[str, Any], list[str]]]:
+    """(name, the settings it ran with, how they differ) for each of `trials` whose run in
+    `folder` was made with other settings than the trial resolves to today."""
+    found = []
+    for trial in trials:
+        path = trial_path(folder, trial.name)
         if not (path / layout.CONFIG).is_file():
             continue
-        held = _portable_settings(RunDirectory(path).config().to_dict())
-        given = _portable_settings(TrainConfig.from_settings(trial.settings).to_dict())
-        changed = [
-            f"{key} {held.get(key)!r} there, {given.get(key)!r} now"
-            for key in sorted(set(held) | set(given))
-            if key not in RUN_TIME_SETTINGS and held.get(key) != given.get(key)
-        ]
+        held = RunDirectory(path).config().to_dict()
+        changed = settings_differences(held, TrainConfig.from_settings(trial.settings).to_dict())
         if changed:
-            raise UserError(
-                f"--out {out}: trial {trial.name} was run with other settings than this spec "
-                f"gives today ({'; '.join(changed)}): a default changed since, and resuming "
-                "would mix runs of two settings. Give another --out; the trials here stay as "
-                "they are"
-            )
+            found.append((trial.name, held, changed))
+    return found
 
 
 def write_sweep(out: Path, spec: SweepSpec, source: Path) -> None:
@@ -117,6 +146,19 @@ def read_trials(out: Path) -> list[Trial]:
 def _portable_settings(settings: dict[str, Any]) -> dict[str, Any]:
     """A run's settings with each plugin file under its file name (see `_portable_spec`)."""
     return {key: _portable(key, value) for key, value in settings.items()}
+
+
+def _pin_hint(held: dict[str, Any], changed: list[str]) -> str:
+    """How to go on with the trials: pin, in [base], the value the first one was run with."""
+    key = changed[0].split()[0]
+    value = held.get(key)
+    if value is None:
+        return "Give another --out. "
+    # json writes a string quoted and a bool lower-case, as TOML does.
+    return (
+        f"To go on with these trials, set what they were run with in the spec's [base] "
+        f"(e.g. {key} = {json.dumps(value)}), or give another --out. "
+    )
 
 
 def _portable(key: str, value: Any) -> Any:
