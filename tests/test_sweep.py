@@ -186,14 +186,14 @@ def test_a_sweep_with_a_teacher_file_resumes_from_another_checkout(tmp_path: Pat
     trial = first.trials()[0]
     RunDirectory.create(out / "trials" / trial.name, TrainConfig.from_settings(trial.settings))
     check_out(out, load_spec(specs["second"]), specs["second"])  # accepted: no UserError
-    # Another file of another name is another spec.
+    # Another file of another name is another teacher: the trial's run is not its.
     (tmp_path / "second" / "teachers" / "calmer.py").write_text(CALM)
     other = write_spec(
         tmp_path / "second" / "sweeps",
         '[base]\nteacher = "../teachers/calmer.py:Calm"\n[seeds]\nvalues = [0]\n',
         "other.toml",
     )
-    with pytest.raises(UserError, match="differs in base"):
+    with pytest.raises(UserError, match="teacher 'calm.py:Calm' there, 'calmer.py:Calm' now"):
         check_out(out, load_spec(other), other)
 
 
@@ -485,6 +485,8 @@ def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
     assert main(resume) == 0
     text = capsys.readouterr().out
     assert "1 already finished, 1 to run" in text
+    # Each evaluation of a running trial is a line, so an hour-long trial shows its progress.
+    assert "total_steps=1000-seed0: 1000 env steps, style success " in text
     assert (short / "metrics.jsonl").read_text() == short_metrics  # not trained again
     resumed = (long / "metrics.jsonl").read_text()
     assert resumed.startswith(long_metrics)  # the same run, appended to: resumed, not restarted
@@ -510,6 +512,18 @@ def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
     assert main(resume) == 0
     assert "2 already finished, 0 to run" in capsys.readouterr().out
     assert {p: p.read_bytes() for p in out.glob("trials/*/metrics.jsonl")} == before
+
+
+def test_a_running_trials_evaluation_is_one_line_naming_its_feedback() -> None:
+    trial = {"name": "feedback=preferences-seed0", "settings": {"feedback": "preferences"}}
+    result = {"env_steps": 35000.0, "style_success": 0.95, "feedback_used": 130.0}
+    assert runner.evaluation_line(trial, result) == (
+        "feedback=preferences-seed0: 35000 env steps, style success 95%, 130 preferences used"
+    )
+    old = {"name": "t-seed1", "settings": {}}  # no feedback setting: scores, as before it
+    assert "25 scores used" in runner.evaluation_line(
+        old, {"env_steps": 5000, "style_success": 0.0, "scores_used": 25}
+    )
 
 
 def test_a_finished_seed_holds_its_last_value_and_a_running_one_is_left_out() -> None:

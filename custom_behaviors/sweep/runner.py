@@ -93,6 +93,16 @@ def result_line(name: str, path: Path) -> str:
     return line
 
 
+def evaluation_line(trial: dict[str, Any], result: dict[str, Any]) -> str:
+    """A running trial's evaluation in one line, from what it reported to Tune."""
+    kind = trial["settings"].get("feedback", "scores")
+    used = result.get("feedback_used", result.get("scores_used", 0))
+    return (
+        f"{trial['name']}: {int(result['env_steps'])} env steps, style success "
+        f"{result['style_success']:.0%}, {int(used)} {kind} used"
+    )
+
+
 def _progress_callback(total: int, done: int, out: Path) -> Any:
     """A Tune callback printing trials done / running and each finished trial's result line."""
     from ray import tune
@@ -109,6 +119,13 @@ def _progress_callback(total: int, done: int, out: Path) -> Any:
         def on_trial_start(self, iteration: int, trials: list, trial: Any, **info: Any) -> None:
             self.running += 1
             self._say(f"started {trial.config['trial']['name']}")
+
+        def on_trial_result(
+            self, iteration: int, trials: list, trial: Any, result: dict, **info: Any
+        ) -> None:
+            # A trial runs for up to an hour; each evaluation is a line, so the wait shows.
+            if "style_success" in result:
+                self._say(evaluation_line(trial.config["trial"], result))
 
         def on_trial_complete(self, iteration: int, trials: list, trial: Any, **info: Any) -> None:
             self.running, self.done = self.running - 1, self.done + 1
