@@ -37,7 +37,8 @@ def main() -> None:
     runs = [RunDirectory.open(path) for path in args.runs]
     judges = [args.teacher or run.config().teacher for run in runs]
     # The product's own ranking (logged at every evaluation), one per judge: the same episodes.
-    rankings = {name: ReferenceRanking(load_teacher(name), args.episodes) for name in judges}
+    teachers = {name: load_teacher(name) for name in judges}
+    rankings = {name: ReferenceRanking(judge, args.episodes) for name, judge in teachers.items()}
     any_ranking = next(iter(rankings.values()))
     models = [load_reward_model(run.path / "reward_model.pt") for run in runs]
     returns = [any_ranking.returns(model) for model in models]
@@ -57,7 +58,9 @@ def main() -> None:
     for n, (name, run) in enumerate(zip(names, runs, strict=True)):
         first = max(means[n], key=means[n].__getitem__)
         print(f"{name}: {run.path} (judged by {judges[n]}; ranks {first!r} first)")
-    print(format_table(["group", *(f"{name} score" for name in rankings), *names], rows))
+    # A plugin teacher is named by its path; its column goes by the class's own name.
+    headers = [f"{teacher.name} score" for teacher in teachers.values()]
+    print(format_table(["group", *headers, *names], rows))
 
 
 if __name__ == "__main__":
