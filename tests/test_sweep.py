@@ -512,6 +512,14 @@ def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
     assert main(resume) == 0
     assert "2 already finished, 0 to run" in capsys.readouterr().out
     assert {p: p.read_bytes() for p in out.glob("trials/*/metrics.jsonl")} == before
+    # A spec that pins in [base] what the trials ran with goes on with them, and says so.
+    pin = f"confirm_after = {TrainConfig().confirm_after}\n"
+    pinned = write_spec(tmp_path, TINY_BASE + pin + grid, "pinned.toml")
+    assert main(["sweep", str(pinned), "--out", str(out), "--cross-episodes", "0"]) == 0
+    text = capsys.readouterr().out
+    assert "[base] differs from the one" in text and "2 already finished, 0 to run" in text
+    assert read_sweep(out)["spec"]["base"]["confirm_after"] == TrainConfig().confirm_after
+    assert {p: p.read_bytes() for p in out.glob("trials/*/metrics.jsonl")} == before
 
 
 def test_a_running_trials_evaluation_is_one_line_naming_its_feedback() -> None:
