@@ -89,7 +89,9 @@ def _portable_spec(values: dict[str, Any]) -> dict[str, Any]:
 def _check_trials_resolve_alike(out: Path, spec: SweepSpec) -> None:
     """Refuse resuming trials whose runs were made under other defaults: the same spec text
     resolves to other settings once a default changes, and the sweep would mix the two."""
-    for name, held, changed in trials_resolving_otherwise(out, spec.trials())[:1]:
+    found = trials_resolving_otherwise(out, spec.trials())
+    if found:
+        name, held, changed = found[0]
         raise UserError(
             f"--out {out}: trial {name} was run with other settings than this spec "
             f"gives today ({'; '.join(changed)}): a default changed since, or the spec did, "
