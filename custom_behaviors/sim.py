@@ -5,8 +5,9 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -44,6 +45,20 @@ class ContactPoint:
     position_on_a: np.ndarray
     normal_on_b: np.ndarray  # unit, from body B toward body A
     normal_force: float
+
+
+def _contact_points(points: Iterable[tuple[Any, ...]]) -> list[ContactPoint]:
+    """PyBullet's contact tuples as ContactPoints."""
+    return [
+        ContactPoint(
+            link_a=point[3],
+            link_b=point[4],
+            position_on_a=np.asarray(point[5]),
+            normal_on_b=np.asarray(point[7]),
+            normal_force=float(point[9]),
+        )
+        for point in points
+    ]
 
 
 class Simulation:
@@ -138,19 +153,18 @@ class Simulation:
 
     def contacts(self, body_a: str, body_b: str, link_b: int) -> list[ContactPoint]:
         """Contacts between body A (any link) and one link of body B."""
-        points = self.client.getContactPoints(
-            bodyA=self.bodies[body_a], bodyB=self.bodies[body_b], linkIndexB=link_b
-        )
-        return [
-            ContactPoint(
-                link_a=point[3],
-                link_b=point[4],
-                position_on_a=np.asarray(point[5]),
-                normal_on_b=np.asarray(point[7]),
-                normal_force=float(point[9]),
+        return _contact_points(
+            self.client.getContactPoints(
+                bodyA=self.bodies[body_a], bodyB=self.bodies[body_b], linkIndexB=link_b
             )
-            for point in points
-        ]
+        )
+
+    def contacts_with_others(self, body_a: str) -> list[ContactPoint]:
+        """Contacts between body A (any link) and every other body, as a force sensor on A feels
+        them (A touching itself is left out)."""
+        own = self.bodies[body_a]
+        points = self.client.getContactPoints(bodyA=own)
+        return _contact_points(point for point in points if point[2] != own)
 
     def save_state(self) -> None:
         """Remember the whole world; `restore_state` returns to it in microseconds."""

@@ -8,11 +8,16 @@ so a horizontal gripper's fingers lie side by side and their underside can press
 With `rotation="full"` the action is (6,): translation plus a rotation vector in the world
 frame (up to `max_tilt_step` radians per step), for policies that need every orientation.
 The gripper stays closed.
+
+`PandaWristForce` is the same arm with a force sensor at its wrist, as a real Panda estimates
+the external force on its hand: three more observation entries, so that a policy and a reward
+learned on the state can tell a light push from a hard one (at the cap's 12 mm stop the pose is
+the same for 5 N and 60 N).
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio
@@ -28,6 +33,9 @@ from custom_behaviors.sim import Simulation
 TCP_FRAME = "panda_hand_tcp"
 FINGER_LINKS = ("panda_leftfinger", "panda_rightfinger")
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
+HAND_LINKS = ("panda_hand", *FINGER_LINKS)  # what a wrist sensor feels: the links beyond it
+FORCE_UNIT_N = 10.0  # the sensed force is observed in tens of newtons ...
+FORCE_RANGE_N = 100.0  # ... each axis clipped to this (a knock at touch-down reaches ~120 N)
 # End of the rubber fingertip pad along the finger frame's z axis: the pad box is centred at
 # 45.25 mm and is 18.5 mm tall in the URDF's collision geometry.
 FINGER_PAD_END = 0.04525 + 0.0185 / 2
@@ -220,3 +228,37 @@ class Panda(Robot):
             self._finger_link_indices,
             self._tool,
         )
+
+
+class PandaWristForce(Panda):
+    """The Panda with a wrist force sensor: its observation ends with the force that other
+    bodies push the hand and fingers with (world frame, tens of newtons, each axis clipped to
+    FORCE_RANGE_N). The sum of the contacts' normal forces: PyBullet's friction directions are
+    not reported consistently enough to add."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.observation_labels = (
+            *self.observation_labels,
+            "hand_force_x",
+            "hand_force_y",
+            "hand_force_z",  # tens of newtons on the hand, world frame
+        )
+
+    def load(self, sim: Simulation) -> None:
+        super().load(sim)
+        links = sim.link_indices("panda")
+        self._hand_links = {links[name] for name in HAND_LINKS}
+
+    def hand_force(self) -> np.ndarray:
+        """(3,) newtons that other bodies push the hand and fingers with, world frame."""
+        force = np.zeros(3)
+        for point in self.sim.contacts_with_others("panda"):
+            if point.link_a in self._hand_links:
+                force += point.normal_force * point.normal_on_b
+        return force
+
+    def observe(self) -> tuple[np.ndarray, ToolState]:
+        observation, tool = super().observe()
+        sensed = np.clip(self.hand_force(), -FORCE_RANGE_N, FORCE_RANGE_N) / FORCE_UNIT_N
+        return np.concatenate([observation, sensed]), tool

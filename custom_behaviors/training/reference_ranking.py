@@ -26,8 +26,10 @@ from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.teacher import ScriptedTeacher
 from custom_behaviors.training.config import TrainConfig
 
-# The scripted reference policies drive this robot on this task (as check-teacher does).
-REFERENCE_ENV = ("panda", "push_button")
+# The scripted reference policies drive the Panda on this task (as check-teacher does); the
+# episodes are run on the run's own robot, so r_theta reads the observations it was trained on.
+REFERENCE_ROBOTS = ("panda", "panda_wrist_force")
+REFERENCE_TASK = "push_button"
 REFERENCE_SEED = 0  # one set for every run, whatever its seed: figures compare across seeds
 
 
@@ -39,8 +41,8 @@ class ReferenceRanking:
     """The reference episodes, run once in an env of their own (the training and evaluation
     envs' generators are not touched), and the judge's scores of them."""
 
-    def __init__(self, judge: ScriptedTeacher, episodes: int) -> None:
-        env = RobotTaskEnv()
+    def __init__(self, judge: ScriptedTeacher, episodes: int, robot: str = "panda") -> None:
+        env = RobotTaskEnv(robot=robot, task=REFERENCE_TASK)
         try:
             self.episodes = list(
                 reference_episodes(env, REFERENCE_GROUPS, episodes, REFERENCE_SEED)
@@ -84,7 +86,8 @@ def make_reference_ranking(
         config.reference_episodes == 0
         or config.reward != "learned"
         or judge is None
-        or (config.robot, config.task) != REFERENCE_ENV
+        or config.robot not in REFERENCE_ROBOTS
+        or config.task != REFERENCE_TASK
     ):
         return None
-    return ReferenceRanking(judge, config.reference_episodes)
+    return ReferenceRanking(judge, config.reference_episodes, config.robot)
