@@ -36,23 +36,37 @@ def main() -> None:
     args = parser.parse_args()
     runs = [RunDirectory.open(path) for path in args.runs]
     judges = [args.teacher or run.config().teacher for run in runs]
-    # The product's own ranking (logged at every evaluation), one per judge: the same episodes.
+    robots = [run.config().robot for run in runs]
+    # The product's own ranking (logged at every evaluation), one per judge and robot: the same
+    # episodes (a sensing robot's physics is the plain one's), observed as each run observes.
     teachers = {name: load_teacher(name) for name in judges}
-    rankings = {name: ReferenceRanking(judge, args.episodes) for name, judge in teachers.items()}
-    any_ranking = next(iter(rankings.values()))
+    rankings = {
+        (name, robot): ReferenceRanking(teachers[name], args.episodes, robot)
+        for name, robot in dict.fromkeys(zip(judges, robots))
+    }
     models = [load_reward_model(run.path / "reward_model.pt") for run in runs]
-    returns = [any_ranking.returns(model) for model in models]
+    returns = [
+        rankings[judge, robot].returns(model)
+        for model, judge, robot in zip(models, judges, robots, strict=True)
+    ]
+    any_ranking = next(iter(rankings.values()))
     means = [any_ranking.group_means(values) for values in returns]
-    scores = {name: ranking.group_means(ranking.scores) for name, ranking in rankings.items()}
+    scores = {
+        name: rankings[name, robot].group_means(rankings[name, robot].scores)
+        for name, robot in dict.fromkeys(zip(judges, robots))
+    }
 
     rows = [
         [group]
-        + [f"{scores[name][group]:.2f}" for name in rankings]
+        + [f"{scores[name][group]:.2f}" for name in teachers]
         + [f"{run_means[group]:.1f}" for run_means in means]
         for group in means[0]
     ]
-    taus = [kendall_tau_b(values, rankings[judge].scores) for values, judge in zip(returns, judges)]
-    rows.append(["Kendall tau", *["-"] * len(rankings), *(f"{tau:.2f}" for tau in taus)])
+    taus = [
+        kendall_tau_b(values, rankings[judge, robot].scores)
+        for values, judge, robot in zip(returns, judges, robots, strict=True)
+    ]
+    rows.append(["Kendall tau", *["-"] * len(teachers), *(f"{tau:.2f}" for tau in taus)])
     print(f"learned returns, mean of {args.episodes} reference episodes a group")
     names = [f"run {n + 1}" for n in range(len(runs))]
     for n, (name, run) in enumerate(zip(names, runs, strict=True)):
