@@ -11,12 +11,17 @@ the pads' ends has z ~ 0, and -z is how far back from the fingertips, toward the
 - `contact_normal`: the force-weighted mean direction in which the target pushes on the hand,
   unit, fingertip frame: (0, 0, -1) pushes straight back along the fingers (a press with the
   tips), (+-1, 0, 0) pushes on the fingers' flat faces (a press with their side);
-- `contact_force`: the sum of the contact points' normal forces, newtons.
+- `contact_force`: the sum of the contact points' normal forces, newtons, as the mean over the
+  control step's physics substeps (`Simulation.step_load`): the load the step carried, not one
+  substep's sample, which a stiff contact makes chatter (a learned press held at the cap's stop
+  read 0 N at the last substep on half its pressed steps, and over 100 N in the substeps
+  before).
 
-At a step without contact all three are zeros (never NaN); at a step with contact the normal is
-a unit vector, while the force may be 0 for a touch without load. Each point weighs its normal
-force plus WEIGHT_FLOOR_N, so a patch that touches without load still has a place and a
-direction.
+The point and the normal are the last substep's (where the contact is at the step's end). At a
+step without contact they are zeros (never NaN), and so is the force unless the contact broke
+during the step; at a step with contact the normal is a unit vector, while the force may be 0
+for a touch without load. Each point weighs its normal force plus WEIGHT_FLOOR_N, so a patch
+that touches without load still has a place and a direction.
 
 The two booleans are derived from the same points:
 
@@ -63,6 +68,7 @@ def summarize_contacts(
     link_names: Mapping[int, str],
     finger_links: Collection[int],
     tool: ToolState,
+    step_force: float | None = None,
 ) -> ContactReport:
     """The report of one step from the robot's contact points with the target.
 
@@ -72,6 +78,8 @@ def summarize_contacts(
         link_names: the robot's PyBullet link index to URDF link name.
         finger_links: indices of the links that end in the fingertip pads.
         tool: the gripper after the step (its axes and fingertip position, world frame).
+        step_force: the step's mean normal force on the robot from the target, newtons (None:
+            the sum over `points`).
     """
     links = tuple(sorted({link_names[point.link_a] for point in points}))
     finger_points = [point for point in points if point.link_a in finger_links]
@@ -81,8 +89,10 @@ def summarize_contacts(
     max_cosine = np.cos(np.radians(FINGERTIP_MAX_NORMAL_ANGLE_DEG))
     fingertip = bool(finger_points) and float(finger_normal @ -tool.approach_axis) > max_cosine
     side = bool(points) and (not fingertip or len(finger_points) < len(points))
+    if step_force is None:
+        step_force = float(sum(point.normal_force for point in points))
     if not points:
-        return ContactReport(links, fingertip, side)
+        return ContactReport(links, fingertip, side, force=step_force)
     weights = np.array([point.normal_force for point in points]) + WEIGHT_FLOOR_N
     world_point = weights @ np.array([point.position_on_a for point in points]) / weights.sum()
     axes = np.column_stack([tool.gripper_x_axis, tool.gripper_y_axis, tool.approach_axis])
@@ -92,7 +102,7 @@ def summarize_contacts(
         side,
         point=(world_point - tool.fingertip_position) @ axes,
         normal=_weighted_direction(points) @ axes,
-        force=float(sum(point.normal_force for point in points)),
+        force=step_force,
     )
 
 

@@ -46,7 +46,7 @@ class ContactReport:
     side_contact: bool
     point: np.ndarray = field(default_factory=lambda: np.zeros(3))  # metres, fingertip frame
     normal: np.ndarray = field(default_factory=lambda: np.zeros(3))  # unit, fingertip frame
-    force: float = 0.0  # newtons, the sum of the points' normal forces
+    force: float = 0.0  # newtons, the sum of the normal forces, mean over the control step
 
 
 class Robot(ABC):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Collection, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -80,6 +80,9 @@ class Simulation:
         self.client.setGravity(0.0, 0.0, -9.81)
         self.bodies: dict[str, int] = {}
         self._saved_state: int | None = None
+        # (body A, link A, body B, link B) -> [sum of |F|, Fx, Fy, Fz] over the last step's
+        # substeps: the force that B pushes A with, newtons, world frame.
+        self._loads: dict[tuple[int, int, int, int], list[float]] = {}
 
     @property
     def control_period(self) -> float:
@@ -159,13 +162,6 @@ class Simulation:
             )
         )
 
-    def contacts_with_others(self, body_a: str) -> list[ContactPoint]:
-        """Contacts between body A (any link) and every other body, as a force sensor on A feels
-        them (A touching itself is left out)."""
-        own = self.bodies[body_a]
-        points = self.client.getContactPoints(bodyA=own)
-        return _contact_points(point for point in points if point[2] != own)
-
     def save_state(self) -> None:
         """Remember the whole world; `restore_state` returns to it in microseconds."""
         self._saved_state = self.client.saveState()
@@ -174,11 +170,52 @@ class Simulation:
         if self._saved_state is None:
             raise RuntimeError("restore_state() before save_state()")
         self.client.restoreState(stateId=self._saved_state)
+        self._loads.clear()
 
     def step(self) -> None:
-        """Advance one control period."""
+        """Advance one control period, summing the contacts' normal forces over its substeps
+        for `step_load`."""
+        self._loads.clear()
         for _ in range(self.substeps):
             self.client.stepSimulation()
+            for point in self.client.getContactPoints():
+                force, normal = point[9], point[7]  # normal: from B toward A
+                for key, sign in (
+                    ((point[1], point[3], point[2], point[4]), 1.0),
+                    ((point[2], point[4], point[1], point[3]), -1.0),
+                ):
+                    load = self._loads.setdefault(key, [0.0, 0.0, 0.0, 0.0])
+                    load[0] += force
+                    for axis in range(3):
+                        load[axis + 1] += sign * force * normal[axis]
+
+    def step_load(
+        self,
+        body_a: str,
+        links_a: Collection[int] | None = None,
+        body_b: str | None = None,
+        link_b: int | None = None,
+    ) -> tuple[float, np.ndarray]:
+        """The load on body A (its links `links_a`, or all) from body B (one link `link_b`, or
+        all; any other body if `body_b` is None), as the mean over the last control step's
+        substeps: (the sum of the contact points' normal forces, newtons; their vector sum,
+        (3,) newtons, world frame, the force that B pushes A with).
+
+        A mean, not the last substep's sample: a stiff contact chatters at the physics rate,
+        and a press held through a step can read 0 N at its last substep (measured: half the
+        pressed steps of a learned press). Zeros after a reset, before any step.
+        """
+        a = self.bodies[body_a]
+        b = None if body_b is None else self.bodies[body_b]
+        total, vector = 0.0, np.zeros(3)
+        for (body, link, other, other_link), load in self._loads.items():
+            if body != a or other == a or (links_a is not None and link not in links_a):
+                continue
+            if (b is not None and other != b) or (link_b is not None and other_link != link_b):
+                continue
+            total += load[0]
+            vector += load[1:]
+        return total / self.substeps, vector / self.substeps
 
     def render(self, width: int, height: int, target: Sequence[float]) -> np.ndarray:
         """An RGB image (height, width, 3), uint8, from PyBullet's CPU tiny renderer."""

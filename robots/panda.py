@@ -222,19 +222,21 @@ class Panda(Robot):
     def contacts(self, body: str, link: int) -> ContactReport:
         if self._tool is None:
             raise RuntimeError("contacts() before observe()")
+        step_force, _ = self.sim.step_load("panda", body_b=body, link_b=link)
         return summarize_contacts(
             self.sim.contacts("panda", body, link),
             self._link_names,
             self._finger_link_indices,
             self._tool,
+            step_force,
         )
 
 
 class PandaWristForce(Panda):
     """The Panda with a wrist force sensor: its observation ends with the force that other
     bodies push the hand and fingers with (world frame, tens of newtons, each axis clipped to
-    FORCE_RANGE_N). The sum of the contacts' normal forces: PyBullet's friction directions are
-    not reported consistently enough to add."""
+    FORCE_RANGE_N), averaged over the control step. The contacts' normal forces only:
+    PyBullet's friction directions are not reported consistently enough to add."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -251,12 +253,10 @@ class PandaWristForce(Panda):
         self._hand_links = {links[name] for name in HAND_LINKS}
 
     def hand_force(self) -> np.ndarray:
-        """(3,) newtons that other bodies push the hand and fingers with, world frame."""
-        force = np.zeros(3)
-        for point in self.sim.contacts_with_others("panda"):
-            if point.link_a in self._hand_links:
-                force += point.normal_force * point.normal_on_b
-        return force
+        """(3,) newtons that other bodies push the hand and fingers with, world frame: the
+        mean over the last control step's substeps, as a sensor filtered to the control rate
+        reads it."""
+        return self.sim.step_load("panda", links_a=self._hand_links)[1]
 
     def observe(self) -> tuple[np.ndarray, ToolState]:
         observation, tool = super().observe()

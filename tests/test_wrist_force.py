@@ -66,12 +66,14 @@ def test_it_reads_the_force_the_cap_pushes_back_with(sensing: RobotTaskEnv, poli
     free = force == 0
     assert free.any() and np.all(sensed[free] == 0.0)  # nothing touches, nothing is felt
     # Only the cap touches the hand in these presses: the sensor reads the same force, upward,
-    # up to its range.
+    # up to its range. The vector sum is shorter where the normal turns within a step (a
+    # touch-down on the cap's edge), and the same where the press is held.
     within_range = (force > 0) & (force < 100.0)
     assert within_range.sum() >= 30
-    np.testing.assert_allclose(
-        np.linalg.norm(sensed[within_range], axis=1), force[within_range], rtol=1e-4
-    )
+    magnitude = np.linalg.norm(sensed[within_range], axis=1)
+    assert np.all(magnitude <= force[within_range] * (1 + 1e-4))
+    held = np.isclose(magnitude, force[within_range], rtol=1e-4)
+    assert held.mean() > 0.9
     assert np.all(sensed[within_range, 2] > 0.5 * force[within_range])
     assert np.all(np.abs(sensed) <= 100.0 + 1e-9)
 
