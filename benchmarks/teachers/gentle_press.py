@@ -2,8 +2,8 @@
 
 A force preference, any pose and any part of the hand: the cap's spring pushes back with up to
 4 N, so any push harder than that takes the cap to its 12 mm stop, and from there the force is
-the hand's alone (measured on the scripted presses: 47 N held, ~120 N at the impact of one
-aimed past the stop). A light press holds the cap between its click and its stop. Per-step
+the hand's alone (measured on the scripted presses, as each step's mean: 47 N held, 193 N by one
+aimed further past the stop). A light press holds the cap between its click and its stop. Per-step
 intent in [0, 1] (metres, newtons):
 
     intent = REACH_WEIGHT * reach + PRESS_WEIGHT * press * gentle
