@@ -5,6 +5,7 @@ observations."""
 from __future__ import annotations
 
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,6 +21,7 @@ from custom_behaviors.reference_episodes import (
 from custom_behaviors.teacher import load_teacher
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.reference_ranking import make_reference_ranking
+from custom_behaviors.training.run_directory import RunDirectory
 
 FORCE_LABELS = ("hand_force_x", "hand_force_y", "hand_force_z")
 
@@ -97,3 +99,22 @@ def test_a_run_on_it_ranks_the_references_on_its_own_observations(
     assert ranking is not None
     widths = {record.observations.shape[1] for _, record in ranking.episodes}
     assert widths == {sensing.observation_space.shape[0]}
+
+
+@pytest.mark.slow
+def test_a_run_trains_on_the_sensing_robot_and_its_reward_reads_the_force(
+    tmp_path: Path, sensing: RobotTaskEnv
+) -> None:
+    from custom_behaviors.cli import main
+    from custom_behaviors.reward_learning.reward_ensemble import load_reward_model
+    from tests.test_training import TINY
+
+    run_dir = tmp_path / "run"
+    teacher = f"{Path(__file__).parents[1] / 'benchmarks/teachers/gentle_press.py'}:GentlePress"
+    args = ["train", "--teacher", teacher, "--robot", "panda_wrist_force"]
+    assert main([*args, "--run-dir", str(run_dir), *TINY, "--reference-episodes", "1"]) == 0
+    run = RunDirectory.open(run_dir)
+    assert run.config().robot == "panda_wrist_force"
+    model = load_reward_model(run_dir / "reward_model.pt")
+    assert model.obs_dim == sensing.observation_space.shape[0]
+    assert "reference_first" in run.metrics("eval")[-1]
