@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-from collections.abc import Collection, Iterable, Iterator, Sequence
+from collections.abc import Collection, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,20 +47,6 @@ class ContactPoint:
     normal_force: float
 
 
-def _contact_points(points: Iterable[tuple[Any, ...]]) -> list[ContactPoint]:
-    """PyBullet's contact tuples as ContactPoints."""
-    return [
-        ContactPoint(
-            link_a=point[3],
-            link_b=point[4],
-            position_on_a=np.asarray(point[5]),
-            normal_on_b=np.asarray(point[7]),
-            normal_force=float(point[9]),
-        )
-        for point in points
-    ]
-
-
 class Simulation:
     """A headless PyBullet world with a fixed timestep.
 
@@ -80,9 +66,8 @@ class Simulation:
         self.client.setGravity(0.0, 0.0, -9.81)
         self.bodies: dict[str, int] = {}
         self._saved_state: int | None = None
-        # (body A, link A, body B, link B) -> [sum of |F|, Fx, Fy, Fz] over the last step's
-        # substeps: the force that B pushes A with, newtons, world frame.
-        self._loads: dict[tuple[int, int, int, int], list[float]] = {}
+        # Every contact of the last step's substeps, as PyBullet's tuples, for `step_load`.
+        self._step_points: list[tuple[Any, ...]] = []
 
     @property
     def control_period(self) -> float:
@@ -156,11 +141,19 @@ class Simulation:
 
     def contacts(self, body_a: str, body_b: str, link_b: int) -> list[ContactPoint]:
         """Contacts between body A (any link) and one link of body B."""
-        return _contact_points(
-            self.client.getContactPoints(
-                bodyA=self.bodies[body_a], bodyB=self.bodies[body_b], linkIndexB=link_b
-            )
+        points = self.client.getContactPoints(
+            bodyA=self.bodies[body_a], bodyB=self.bodies[body_b], linkIndexB=link_b
         )
+        return [
+            ContactPoint(
+                link_a=point[3],
+                link_b=point[4],
+                position_on_a=np.asarray(point[5]),
+                normal_on_b=np.asarray(point[7]),
+                normal_force=float(point[9]),
+            )
+            for point in points
+        ]
 
     def save_state(self) -> None:
         """Remember the whole world; `restore_state` returns to it in microseconds."""
@@ -170,24 +163,14 @@ class Simulation:
         if self._saved_state is None:
             raise RuntimeError("restore_state() before save_state()")
         self.client.restoreState(stateId=self._saved_state)
-        self._loads.clear()
+        self._step_points = []
 
     def step(self) -> None:
-        """Advance one control period, summing the contacts' normal forces over its substeps
-        for `step_load`."""
-        self._loads.clear()
+        """Advance one control period, keeping each substep's contacts for `step_load`."""
+        self._step_points = []
         for _ in range(self.substeps):
             self.client.stepSimulation()
-            for point in self.client.getContactPoints():
-                force, normal = point[9], point[7]  # normal: from B toward A
-                for key, sign in (
-                    ((point[1], point[3], point[2], point[4]), 1.0),
-                    ((point[2], point[4], point[1], point[3]), -1.0),
-                ):
-                    load = self._loads.setdefault(key, [0.0, 0.0, 0.0, 0.0])
-                    load[0] += force
-                    for axis in range(3):
-                        load[axis + 1] += sign * force * normal[axis]
+            self._step_points.extend(self.client.getContactPoints())
 
     def step_load(
         self,
@@ -208,13 +191,18 @@ class Simulation:
         a = self.bodies[body_a]
         b = None if body_b is None else self.bodies[body_b]
         total, vector = 0.0, np.zeros(3)
-        for (body, link, other, other_link), load in self._loads.items():
-            if body != a or other == a or (links_a is not None and link not in links_a):
-                continue
-            if (b is not None and other != b) or (link_b is not None and other_link != link_b):
-                continue
-            total += load[0]
-            vector += load[1:]
+        for point in self._step_points:
+            # PyBullet reports a pair either way round; its normal points from B toward A.
+            for (body, link, other, other_link), sign in (
+                ((point[1], point[3], point[2], point[4]), 1.0),
+                ((point[2], point[4], point[1], point[3]), -1.0),
+            ):
+                if body != a or other == a or (links_a is not None and link not in links_a):
+                    continue
+                if (b is not None and other != b) or (link_b is not None and other_link != link_b):
+                    continue
+                total += point[9]
+                vector += sign * point[9] * np.asarray(point[7])
         return total / self.substeps, vector / self.substeps
 
     def render(self, width: int, height: int, target: Sequence[float]) -> np.ndarray:

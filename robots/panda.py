@@ -35,7 +35,7 @@ FINGER_LINKS = ("panda_leftfinger", "panda_rightfinger")
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 HAND_LINKS = ("panda_hand", *FINGER_LINKS)  # what a wrist sensor feels: the links beyond it
 FORCE_UNIT_N = 10.0  # the sensed force is observed in tens of newtons ...
-FORCE_RANGE_N = 100.0  # ... each axis clipped to this (a knock at touch-down reaches ~120 N)
+FORCE_RANGE_N = 100.0  # ... each axis clipped to this (a scripted hard press holds ~190 N)
 # End of the rubber fingertip pad along the finger frame's z axis: the pad box is centred at
 # 45.25 mm and is 18.5 mm tall in the URDF's collision geometry.
 FINGER_PAD_END = 0.04525 + 0.0185 / 2
@@ -235,8 +235,8 @@ class Panda(Robot):
 class PandaWristForce(Panda):
     """The Panda with a wrist force sensor: its observation ends with the force that other
     bodies push the hand and fingers with (world frame, tens of newtons, each axis clipped to
-    FORCE_RANGE_N), averaged over the control step. The contacts' normal forces only:
-    PyBullet's friction directions are not reported consistently enough to add."""
+    FORCE_RANGE_N), averaged over the control step. The contacts' normal forces only, as
+    the teacher's `contact_force` counts them: friction is left out of both."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
