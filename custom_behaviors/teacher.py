@@ -43,6 +43,14 @@ class RoundEpisode:
     actions: np.ndarray  # (T, act_dim) as stored
     record: EpisodeRecord | None  # None when asked again after a resume: the kill lost it
 
+    @property
+    def name(self) -> str:
+        """How messages name it: "episode 12", or "example 3" for a scripted example scored
+        before training (`--example-episodes`), stored as episode -3."""
+        if self.episode_index < 0:
+            return f"example {-self.episode_index}"
+        return f"episode {self.episode_index}"
+
 
 @dataclass(frozen=True)
 class ScoringRound:
@@ -121,8 +129,7 @@ class Teacher(abc.ABC):
         """
         for episode in scoring.episodes:
             if episode.record is not None:
-                what = f"episode {episode.episode_index}"
-                scoring.answer(episode, ask_score(self, episode.record, what))
+                scoring.answer(episode, ask_score(self, episode.record, episode.name))
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name!r}>"

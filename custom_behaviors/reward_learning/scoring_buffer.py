@@ -255,6 +255,13 @@ class ScoringBuffer(SqliteFile):
         ).fetchone()
         return row is not None
 
+    def trajectory_of(self, episode_index: int) -> int | None:
+        """The id of the trajectory stored for that episode, or None."""
+        row = self._conn.execute(
+            "SELECT id FROM trajectories WHERE episode_index = ?", (int(episode_index),)
+        ).fetchone()
+        return None if row is None else int(row[0])
+
     def unanswered(self) -> list[int]:
         """Ids of stored trajectories with no answer yet (e.g. a run stopped mid-question)."""
         rows = self._conn.execute(

@@ -28,6 +28,7 @@ from typing import Any
 from custom_behaviors import registry
 from custom_behaviors.errors import UserError
 from custom_behaviors.training.config import TrainConfig, renamed
+from custom_behaviors.training.example_episodes import check_example_settings
 
 try:
     import tomllib
@@ -245,6 +246,6 @@ def _check_plugins(spec: SweepSpec) -> None:
 
 def _try_config(where: str, settings: dict[str, Any]) -> None:
     try:
-        TrainConfig(**settings)
+        check_example_settings(TrainConfig(**settings))
     except UserError as error:
         raise UserError(f"{where}: {error}") from None

@@ -155,6 +155,13 @@ class TrainConfig:
         "choose each round's episodes from at least the last N unanswered ones "
         "(0: only those since the last round, the paper's)",
     )
+    # Not in the paper: benchmarks/README.md, "Scored examples".
+    example_episodes: int = _setting(
+        0,
+        "scores: before training, the teacher scores this many scripted example episodes of "
+        "each of check-teacher's reference groups (presses of every kind, a hover, random "
+        "actions), from the --max-feedback budget (0: none, the paper's)",
+    )
     reward_updates: int = _setting(
         100,
         "reward-model gradient steps after each scoring round (preferences: at most this many "
@@ -251,6 +258,7 @@ class TrainConfig:
             "record_every",
             "record_episodes",
             "reference_episodes",
+            "example_episodes",
         ):
             if getattr(self, name) < 0:
                 raise UserError(

@@ -10,6 +10,7 @@ script too, when the round ended because it raised).
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -174,6 +175,43 @@ class FeedbackLoop:
         agreement = self.score_agreement(episodes, answers)
         if agreement is not None:
             metrics["score_agreement"] = agreement
+        metrics.update(self.update_reward_model())
+        return metrics
+
+    def score_examples(self, examples: Sequence[tuple[str, EpisodeRecord]]) -> dict[str, Any]:
+        """Ask the teacher about scripted example episodes (group name, record) as one round,
+        then update the reward model; returns the round's metrics ({} if all were answered).
+
+        Example k is stored as episode -(k + 1), a number no training episode has, so that a
+        run stopped partway through asks only about the examples left: the same episodes, as
+        they are seeded. The schedule does not see this round: its mean says nothing about the
+        policy, which has not acted yet.
+        """
+        episodes, groups = [], []
+        for k, (group, record) in enumerate(examples):
+            index = -(k + 1)
+            if self.buffer.is_answered(index):
+                continue
+            trajectory = self.buffer.trajectory_of(index)
+            if trajectory is None:
+                metadata = {"example": group, "success": record.success}
+                trajectory = self.buffer.add_trajectory(
+                    record.observations, record.actions, metadata, episode_index=index
+                )
+            episodes.append(
+                RoundEpisode(trajectory, index, record.observations, record.actions, record)
+            )
+            groups.append(group)
+        if not episodes:
+            return {}
+        answers = self.ask(episodes)
+        metrics: dict[str, Any] = {
+            "round": self.rounds,
+            "groups": groups,
+            "scores": answers,
+            "scores_used": self.scores_used,
+            "feedback_used": self.feedback_used,
+        }
         metrics.update(self.update_reward_model())
         return metrics
 

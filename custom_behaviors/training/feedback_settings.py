@@ -35,6 +35,7 @@ SCORE_SETTINGS = {
     "label_mode": "adaptive",
     "pair_sampling": "priority",
     "query_selection": "kmeans",
+    "example_episodes": 0,
 }
 PREFERENCE_SETTINGS = {
     "segment_length": 50,
@@ -102,6 +103,11 @@ def check_feedback_settings(config: TrainConfig) -> None:
                 f"this run's feedback is {config.feedback} (preferences take mistake, skip, "
                 "equal and myopic; scores take gauss, integer, mistake, skip and myopic)"
             )
+    if config.example_episodes and config.reward != "learned":
+        raise UserError(
+            f"--example-episodes {config.example_episodes}: examples are scored to teach a "
+            f"learned reward; --reward {config.reward} takes no feedback"
+        )
     if preferences and config.reward != "learned":
         raise UserError(
             f"--feedback preferences teaches a learned reward; --reward {config.reward} takes no "

@@ -12,6 +12,7 @@ from custom_behaviors.preferences import check_preference_teacher
 from custom_behaviors.teacher import load_teacher
 from custom_behaviors.teacher_models import make_imperfect
 from custom_behaviors.training.config import TrainConfig
+from custom_behaviors.training.example_episodes import check_example_settings
 from custom_behaviors.training.rewards import TrueReward
 
 
@@ -26,6 +27,7 @@ def check_plugins(config: TrainConfig) -> None:
             f"--teacher-noise imitates a person's imperfections; {config.teacher!r} is a person "
             "already: drop --teacher-noise"
         )
+    check_example_settings(config)
     if config.reward == "true":
         TrueReward(teacher)  # refuses a teacher with no per-step intent
     if config.feedback == "preferences":

@@ -38,6 +38,7 @@ from custom_behaviors.training.checkpoint import (
 )
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.evaluation import TeacherMetrics, judge, run_policy
+from custom_behaviors.training.example_episodes import example_episodes
 from custom_behaviors.training.feedback_env import FeedbackEnv
 from custom_behaviors.training.feedback_setup import make_feedback
 from custom_behaviors.training.reference_ranking import ReferenceRanking, make_reference_ranking
@@ -311,6 +312,8 @@ class Trainer:
                 dynamic_ncols=True,
             )
         try:
+            if self.agent.num_timesteps == 0 and self.config.example_episodes:
+                self.score_examples()
             if remaining > 0 and not self.satisfied:
                 callback = TrainingCallback(self)
                 self.agent.learn(
@@ -338,6 +341,16 @@ class Trainer:
         }
         self.run.log("summary", **summary)
         return summary
+
+    def score_examples(self) -> None:
+        """The teacher scores the scripted examples before the first env step
+        (`--example-episodes`); on a resume, only those it had not answered."""
+        examples = example_episodes(self.config.robot, self.config.example_episodes)
+        if self.bar is not None:
+            self.bar.write(f"scoring {len(examples)} scripted example episodes before training")
+        metrics = self.loop.score_examples(examples)
+        if metrics:
+            self.run.log("examples", env_steps=0, **metrics)
 
     def close(self) -> None:
         self.loop.close()

@@ -8,6 +8,11 @@ let state = null;
 let reviseTarget = null; // trajectory id reopened by Undo: the next answer revises it
 let busy = false; // one request at a time: a double click sends once
 
+// Scripted examples scored before training (--example-episodes) are stored as episodes -1, -2...
+function episodeName(index) {
+  return index < 0 ? `example ${-index}` : `episode ${index}`;
+}
+
 function withToken(url) {
   return token ? `${url}${url.includes("?") ? "&" : "?"}token=${encodeURIComponent(token)}` : url;
 }
@@ -61,9 +66,9 @@ function drawRound() {
   if (episode) {
     const n = round ? round.episodes.indexOf(episode) + 1 : 0;
     $("round-title").textContent = reviseTarget !== null
-      ? `Revising episode ${episode.episode_index}`
+      ? `Revising ${episodeName(episode.episode_index)}`
       : `Round ${round.number}: episode ${n} of ${round.episodes.length}`;
-    caption.textContent = `episode ${episode.episode_index}` +
+    caption.textContent = episodeName(episode.episode_index) +
       (episode.video ? "" : episode.render_error ? ` (video failed: ${episode.render_error})` : " (video rendering...)");
     caption.dataset.trajectoryId = episode.trajectory_id;
   } else {
@@ -90,7 +95,7 @@ function drawRound() {
   $("undo").disabled = busy || state.last_answered === null;
   $("round-list").replaceChildren(...(round ? round.episodes : []).map((e) => {
     const item = document.createElement("li");
-    item.textContent = `episode ${e.episode_index}: ${answerText(e.answer)}`;
+    item.textContent = `${episodeName(e.episode_index)}: ${answerText(e.answer)}`;
     item.className = e.answer ? "answered" : episode === e ? "current" : "";
     return item;
   }));
@@ -150,7 +155,7 @@ function drawScored() {
     button.textContent = "Revise";
     button.className = "revise";
     button.onclick = () => send("/api/revise", { trajectory_id: s.trajectory_id, score: Number(value.value === "" ? NaN : value.value) });
-    const cells = [`episode ${s.episode_index}`, answerText(s), value, button].map((c) => {
+    const cells = [episodeName(s.episode_index), answerText(s), value, button].map((c) => {
       const cell = document.createElement("td");
       cell.append(c);
       return cell;
@@ -229,7 +234,7 @@ $("undo").onclick = () => {
   reviseTarget = state.last_answered;
   const last = state.scored.find((s) => s.trajectory_id === reviseTarget);
   if (last && !last.skip) setScore(last.score);
-  say(`episode ${last ? last.episode_index : ""} reopened: your next answer revises it`, true);
+  say(`${last ? episodeName(last.episode_index) : "episode"} reopened: your next answer revises it`, true);
   drawRound();
 };
 $("stage2").onclick = () => send("/api/stage2", {});
