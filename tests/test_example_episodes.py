@@ -131,8 +131,7 @@ def test_examples_are_scored_first_and_a_teacher_that_breaks_among_them_loses_no
     assert logged["groups"] == [group.name for group in REFERENCE_GROUPS[4:]]
     assert logged["scores_used"] == len(REFERENCE_GROUPS) and "reward_loss" in logged
     assert len(set(logged["scores"])) > 1  # the hand travels differently in different examples
-    # The reward was trained before the first env step, so the first policy round's picks are
-    # the configured selection's, and training episodes keep numbers from 0.
+    # Policy rounds follow, and training episodes keep their numbers from 0.
     rounds = [event for event in events if event["kind"] == "scoring"]
     assert rounds and min(rounds[0]["scored_episodes"]) >= 0
     assert events[-1]["kind"] == "summary" and events[-1]["scores_used"] > len(REFERENCE_GROUPS)

@@ -26,11 +26,6 @@ from custom_behaviors.training.reference_ranking import (
 EXAMPLE_SEED = REFERENCE_SEED + 1_000  # the ranking's episodes are seeded 0, 1, ...
 
 
-def example_count(per_group: int) -> int:
-    """Scores `--example-episodes per_group` asks for before training."""
-    return per_group * len(REFERENCE_GROUPS)
-
-
 def check_example_settings(config: TrainConfig) -> None:
     """Refuse examples that cannot be run or scored; raises UserError naming the flag."""
     if config.example_episodes == 0:
@@ -41,7 +36,7 @@ def check_example_settings(config: TrainConfig) -> None:
             f"{flag}: the scripted examples drive the robots {', '.join(REFERENCE_ROBOTS)} on "
             f"the task {REFERENCE_TASK}; this run is --robot {config.robot} --task {config.task}"
         )
-    needed = example_count(config.example_episodes)
+    needed = config.example_episodes * len(REFERENCE_GROUPS)
     if needed > config.max_feedback:
         raise UserError(
             f"{flag} asks for {needed} scores before training ({len(REFERENCE_GROUPS)} groups), "
