@@ -27,9 +27,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from custom_behaviors.precision import PRECISIONS, native_bf16
 from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
-from custom_behaviors.reward_learning.reward_net import PRECISIONS, native_bf16
 from custom_behaviors.reward_learning.scoring_buffer import ScoredSet, ScoringBuffer
 from custom_behaviors.reward_learning.synthetic_scores import ACTION_DIM, make_problem
 from custom_behaviors.training.summary import format_table

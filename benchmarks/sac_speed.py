@@ -29,19 +29,16 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.errors import UserError
 from custom_behaviors.teacher import load_teacher
-from custom_behaviors.training.agents import agent_settings, algorithm_class, without_sb3_log
+from custom_behaviors.training.agents import (
+    agent_settings,
+    algorithm_class,
+    with_config_precision,
+    without_sb3_log,
+)
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.feedback_env import FeedbackEnv
 from custom_behaviors.training.lean_sac import LeanSAC
 from custom_behaviors.training.rewards import TrueReward
-
-
-class AutocastLeanSAC(LeanSAC):
-    """LeanSAC with its update under bf16 autocast (measured only; not the product's)."""
-
-    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        with torch.autocast("cpu", dtype=torch.bfloat16):
-            super().train(gradient_steps, batch_size)
 
 
 @contextlib.contextmanager
@@ -63,6 +60,7 @@ class Variant:
     settings: dict[str, Any] = field(default_factory=dict)  # over make_agent's
     context: Callable[[], contextlib.AbstractContextManager] = contextlib.nullcontext
     product: str = "sac"  # the --algorithm whose make_agent settings the variant starts from
+    sac_precision: str = "fp32"  # the product's --sac-precision (LeanSAC's update_precision)
 
 
 # CrossQ's own network sizes and learning rate (its paper's), or make_agent's 256 x 256.
@@ -77,7 +75,7 @@ VARIANTS = {
         Variant("lean", LeanSAC),
         Variant("lean train_freq 4", LeanSAC, {"train_freq": 4, "gradient_steps": 4}),
         Variant("lean bf16 matmuls", LeanSAC, context=bf16_matmuls),
-        Variant("lean bf16 autocast", AutocastLeanSAC),
+        Variant("lean bf16 autocast", LeanSAC, sac_precision="bf16"),  # --sac-precision bf16
         Variant(
             "lean bf16 mm tf 4",
             LeanSAC,
@@ -116,13 +114,14 @@ def main() -> None:
     agents = {}
     for variant in chosen:
         env = make_env(args.teacher)
-        product = replace(config, algorithm=variant.product)
+        product = replace(config, algorithm=variant.product, sac_precision=variant.sac_precision)
         settings = {**agent_settings(product, env), **variant.settings}
         try:
             algorithm = variant.algorithm or algorithm_class(variant.product)
         except UserError as error:  # crossq without sb3-contrib: say how to install it
             raise SystemExit(f"{variant.name}: {error}") from None
-        agents[variant.name] = without_sb3_log(algorithm("MlpPolicy", env, **settings))
+        agent = without_sb3_log(algorithm("MlpPolicy", env, **settings))
+        agents[variant.name] = with_config_precision(agent, product)
     print(f"load before: {os.getloadavg()[0]:.2f}; torch threads {args.threads}")
     seconds = dict.fromkeys(agents, 0.0)
     warm = config.warmup_steps + args.block  # the first updates are not timed

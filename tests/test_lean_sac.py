@@ -165,3 +165,31 @@ def test_algorithm_sac_builds_lean_sac_and_reads_sb3_checkpoints(tmp_path: Path)
     loaded = load_agent(config, tmp_path / "agent.zip", env)
     assert isinstance(loaded, LeanSAC)
     assert_same(old, loaded)
+
+
+def test_bf16_updates_stay_close_to_fp32_are_deterministic_and_follow_the_config(
+    tmp_path: Path,
+) -> None:
+    """--sac-precision bf16: fp32 weights moved by bf16 products, so near fp32's but not equal;
+    the same seed gives the same weights; a checkpoint loads with the config's precision."""
+    fp32, bf16, again = make(LeanSAC), make(LeanSAC), make(LeanSAC)
+    for agent in (bf16, again):
+        agent.policy.load_state_dict(fp32.policy.state_dict())
+        agent.update_precision = "bf16"
+    for agent in (fp32, bf16, again):
+        fill_buffer(agent)
+        np.random.seed(4)
+        torch.manual_seed(4)
+        agent.train(gradient_steps=3, batch_size=agent.batch_size)
+    assert_same(bf16, again)
+    with pytest.raises(AssertionError):
+        assert_same(fp32, bf16)
+    for name, value in state(fp32).items():
+        torch.testing.assert_close(state(bf16)[name], value, rtol=0.05, atol=0.02, msg=name)
+
+    config = TrainConfig(net_width=64, batch_size=32, buffer_size=1000, sac_precision="bf16")
+    env = gym.make("Pendulum-v1")
+    assert make_agent(config, env).update_precision == "bf16"
+    bf16.save(tmp_path / "agent.zip")
+    assert load_agent(TrainConfig(), tmp_path / "agent.zip", env).update_precision == "fp32"
+    assert load_agent(config, tmp_path / "agent.zip", env).update_precision == "bf16"

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from custom_behaviors.cli import main
+from custom_behaviors.errors import UserError
 from custom_behaviors.reference_episodes import REFERENCE_GROUPS
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
 from custom_behaviors.training import config as config_module
@@ -430,6 +431,21 @@ def test_reward_precision_auto_records_what_the_cpu_runs(
     old = TrainConfig().to_dict()
     del old["reward_precision"]  # a run written before the setting trained in fp32
     assert TrainConfig.from_dict(old).reward_precision == "fp32"
+
+
+def test_sac_precision_auto_records_what_the_cpu_runs_and_is_for_sac_only(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    for native, resolved in ((True, "bf16"), (False, "fp32")):
+        monkeypatch.setattr(config_module, "native_bf16", lambda native=native: native)
+        assert TrainConfig(sac_precision="auto").sac_precision == resolved
+    old = TrainConfig(sac_precision="bf16").to_dict()
+    del old["sac_precision"]  # a run written before the setting trained in fp32
+    assert TrainConfig.from_dict(old).sac_precision == "fp32"
+    with pytest.raises(UserError, match="--sac-precision bf16 is for --algorithm sac"):
+        TrainConfig(algorithm="td3", sac_precision="bf16")
+    monkeypatch.setattr(config_module, "native_bf16", lambda: True)
+    assert TrainConfig(algorithm="td3", sac_precision="auto").sac_precision == "fp32"
 
 
 @pytest.mark.slow

@@ -24,13 +24,13 @@ import torch
 import torch.nn.functional as F
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.precision import training_precision
 from custom_behaviors.reward_learning.preference_buffer import PreferenceSet
 from custom_behaviors.reward_learning.reward_model import (
     RewardModel,
     RewardModelConfig,
     read_reward_state,
 )
-from custom_behaviors.reward_learning.reward_net import training_precision
 from custom_behaviors.reward_learning.scoring_records import ScoredSet
 
 FIT_ACCURACY = 0.97  # B-Pref stops a reward update once training accuracy exceeds this

@@ -21,6 +21,7 @@ import torch
 import torch.nn.functional as F
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.precision import training_precision
 from custom_behaviors.reward_learning.labels import label_pairs
 from custom_behaviors.reward_learning.pair_sampling import sample_pairs
 from custom_behaviors.reward_learning.reward_net import (
@@ -30,7 +31,6 @@ from custom_behaviors.reward_learning.reward_net import (
     RewardNet,
     masked_returns,
     pad_steps,
-    training_precision,
 )
 from custom_behaviors.reward_learning.scoring_records import ScoredSet
 

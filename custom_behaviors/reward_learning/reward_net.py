@@ -6,8 +6,7 @@ lies in [-1, 1] and a trajectory's return is the sum over its real (unpadded) st
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal, get_args
 
@@ -16,13 +15,12 @@ import torch
 from torch import nn
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.precision import PRECISIONS, Precision
 from custom_behaviors.reward_learning.labels import LABEL_MODES, LabelConstants, LabelMode
 from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS, PairSampling
 
 RewardInput = Literal["state", "state_action"]
 REWARD_INPUTS: tuple[str, ...] = get_args(RewardInput)
-Precision = Literal["fp32", "bf16"]
-PRECISIONS: tuple[str, ...] = get_args(Precision)
 
 
 @dataclass(frozen=True)
@@ -106,25 +104,6 @@ class RewardNet(nn.Module):
 
     def forward(self, inputs: torch.Tensor) -> torch.Tensor:
         return self.body((inputs - self.input_mean) / self.input_std).squeeze(-1)
-
-
-def native_bf16() -> bool:
-    """Whether this CPU multiplies bfloat16 natively (AMX or avx512_bf16): only then is bf16
-    autocast faster; elsewhere it is emulated and slower than fp32."""
-    probes = ("_is_amx_tile_supported", "_is_avx512_bf16_supported")  # torch.cpu, private
-    return any(bool(getattr(torch.cpu, name, lambda: False)()) for name in probes)
-
-
-@contextlib.contextmanager
-def training_precision(precision: Precision) -> Iterator[None]:
-    """The context a training step's forward pass runs in: bf16 autocast, or nothing for fp32.
-
-    Under bf16 the matrix products run in bfloat16 (2.85x the update steps per second on an
-    Intel Xeon with AMX, benchmarks/README.md "Reward precision") while the weights, the
-    optimiser and the loss stay fp32; `masked_returns` sums in fp32.
-    """
-    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
-        yield
 
 
 def masked_returns(net: RewardNet, inputs: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:

@@ -58,7 +58,14 @@ def make_agent(config: TrainConfig, env: gym.Env | object) -> OffPolicyAlgorithm
     gamma 0.99, tau 0.005, lr 3e-4, batch 256, hidden layers 256x256.
     """
     agent = algorithm_class(config.algorithm)("MlpPolicy", env, **agent_settings(config, env))
-    return without_sb3_log(agent)
+    return with_config_precision(without_sb3_log(agent), config)
+
+
+def with_config_precision(agent: BaseAlgorithm, config: TrainConfig) -> BaseAlgorithm:
+    """The run's --sac-precision on a LeanSAC (the config refuses bf16 for the others)."""
+    if hasattr(agent, "update_precision"):
+        agent.update_precision = config.sac_precision
+    return agent
 
 
 def without_sb3_log(agent: BaseAlgorithm) -> BaseAlgorithm:
@@ -106,7 +113,8 @@ def load_agent(config: TrainConfig, path: Path, env: gym.Env | object) -> BaseAl
         agent = algorithm_class(config.algorithm).load(path, env=env, device="cpu")
     except (OSError, ValueError, KeyError, EOFError) as error:
         raise UserError(f"the agent checkpoint {path} could not be read: {error}") from None
-    return without_sb3_log(agent)  # the logger is not part of a checkpoint
+    # The logger is not part of a checkpoint; the precision is the config's, as when made.
+    return with_config_precision(without_sb3_log(agent), config)
 
 
 def relabel_replay_buffer(buffer: ReplayBuffer, reward: LearnedReward) -> int:

@@ -6,10 +6,10 @@ from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.precision import PRECISIONS, native_bf16
 from custom_behaviors.reward_learning.labels import LABEL_MODES
 from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS
 from custom_behaviors.reward_learning.query_selection import QUERY_SELECTIONS
-from custom_behaviors.reward_learning.reward_net import PRECISIONS, native_bf16
 from custom_behaviors.teacher_models import parse_imperfections
 from custom_behaviors.training.feedback_settings import (
     FEEDBACKS,
@@ -204,6 +204,14 @@ class TrainConfig:
     batch_size: int = _setting(256, "agent batch size")
     net_width: int = _setting(256, "agent hidden layer width (two layers)")
     buffer_size: int = _setting(1_000_000, "replay buffer capacity, transitions")
+    # Not in the paper: measured in benchmarks/README.md ("SAC precision").
+    sac_precision: str = _setting(
+        "fp32",
+        "arithmetic of SAC's gradient steps (--algorithm sac): fp32 (the paper's), bf16 "
+        "autocast (weights, Adam and acting stay fp32), or auto: bf16 where the CPU "
+        "multiplies it natively (AMX, avx512_bf16), else fp32",
+        ("auto", *PRECISIONS),
+    )
     eval_every: int = _setting(5_000, "env steps between evaluations")
     eval_episodes: int = _setting(20, "episodes per evaluation")
     record_every: int = _setting(1, "record every Nth evaluation to rerun (0: never)")
@@ -278,6 +286,13 @@ class TrainConfig:
         check_feedback_settings(self)
         if self.reward_precision == "auto":  # config.json records what ran
             self.reward_precision = "bf16" if native_bf16() else "fp32"
+        if self.sac_precision == "auto":  # only LeanSAC has the bf16 update
+            self.sac_precision = "bf16" if native_bf16() and self.algorithm == "sac" else "fp32"
+        if self.sac_precision != "fp32" and self.algorithm != "sac":
+            raise UserError(
+                f"--sac-precision {self.sac_precision} is for --algorithm sac "
+                f"(got --algorithm {self.algorithm}); leave it at fp32"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -290,14 +305,15 @@ class TrainConfig:
         if unknown:
             raise UserError(f"unknown settings {sorted(unknown)} in the run's config")
         # Settings that came later, as the runs written before them behaved: r_theta as it is,
-        # the whole step budget, no exploration bonus, fp32 reward updates, confirmations at
-        # the next regular evaluation.
+        # the whole step budget, no exploration bonus, fp32 reward and SAC updates,
+        # confirmations at the next regular evaluation.
         old = {
             "reward_scaling": "none",
             "stop_style_success": 0.0,
             "confirm_after": 0,
             "exploration_bonus": 0.0,
             "reward_precision": "fp32",
+            "sac_precision": "fp32",
         }
         return cls(**{**old, **values})
 

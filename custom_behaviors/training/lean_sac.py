@@ -14,6 +14,9 @@ it leaves out is work whose result SAC throws away or that only costs interprete
 - acting in the env skips `predict`'s input checks and mode switches (collect_rollouts already
   put the policy in eval mode).
 
+`update_precision = "bf16"` (`--sac-precision`) runs the gradient steps under bf16 autocast:
+the one thing here that changes results, so it is off unless asked for.
+
 Measured in benchmarks/sac_speed.py. Checkpoints are SB3 SAC checkpoints: either class loads
 the other's.
 """
@@ -28,12 +31,18 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.noise import ActionNoise
 from torch.nn import functional as F
 
+from custom_behaviors.precision import Precision, training_precision
+
 # torch.distributions.Normal.log_prob's constant, computed as it does.
 _LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))
 
 
 class LeanSAC(SAC):
     """stable_baselines3.SAC with a leaner `train` and action sampling; same results."""
+
+    # An attribute, not a constructor argument, so that SB3's load() and either class's
+    # checkpoints keep working; `make_agent` and `load_agent` set it from the run's config.
+    update_precision: Precision = "fp32"
 
     def _actor_sample(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """Tanh-squashed Gaussian action and its log-probability (B, 1), as SB3's
@@ -50,9 +59,13 @@ class LeanSAC(SAC):
         return action, log_prob.reshape(-1, 1)
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        if self.use_sde:  # gSDE draws its noise differently: leave it to SB3
-            super().train(gradient_steps, batch_size)
-            return
+        with training_precision(self.update_precision):
+            if self.use_sde:  # gSDE draws its noise differently: leave it to SB3
+                super().train(gradient_steps, batch_size)
+            else:
+                self._lean_train(gradient_steps, batch_size)
+
+    def _lean_train(self, gradient_steps: int, batch_size: int) -> None:
         self.policy.set_training_mode(True)
         optimizers = [self.actor.optimizer, self.critic.optimizer]
         if self.ent_coef_optimizer is not None:

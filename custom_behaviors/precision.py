@@ -1,0 +1,35 @@
+"""The arithmetic of gradient steps: fp32, or bf16 autocast where the CPU multiplies it natively.
+
+r_theta's updates (`--reward-precision`) and SAC's (`--sac-precision`) share it. Under bf16 the
+matrix products run in bfloat16 while weights, optimisers and losses stay fp32.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+from typing import Literal, get_args
+
+import torch
+
+Precision = Literal["fp32", "bf16"]
+PRECISIONS: tuple[str, ...] = get_args(Precision)
+
+
+def native_bf16() -> bool:
+    """Whether this CPU multiplies bfloat16 natively (AMX or avx512_bf16): only then is bf16
+    autocast faster; elsewhere it is emulated and slower than fp32."""
+    probes = ("_is_amx_tile_supported", "_is_avx512_bf16_supported")  # torch.cpu, private
+    return any(bool(getattr(torch.cpu, name, lambda: False)()) for name in probes)
+
+
+@contextlib.contextmanager
+def training_precision(precision: Precision) -> Iterator[None]:
+    """The context a training step's forward pass runs in: bf16 autocast, or nothing for fp32.
+
+    Measured in benchmarks/README.md: r_theta's update steps 2.85x faster on an Intel Xeon with
+    AMX ("Reward precision"), SAC's training env steps 1.36x on an AMD EPYC Zen 4 ("SAC
+    precision").
+    """
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+        yield
