@@ -31,5 +31,9 @@ def training_precision(precision: Precision) -> Iterator[None]:
     AMX ("Reward precision"), SAC's training env steps 1.36x on an AMD EPYC Zen 4 ("SAC
     precision").
     """
-    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+    # No cast cache: autocast keeps its bf16 copy of each weight until the context exits, and an
+    # optimiser step inside the context does not refresh it, so a later forward (SAC's actor
+    # loss after the critic's step, the next gradient step) would read the old weights.
+    bf16 = precision == "bf16"
+    with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16, cache_enabled=False):
         yield

@@ -193,3 +193,18 @@ def test_bf16_updates_stay_close_to_fp32_are_deterministic_and_follow_the_config
     bf16.save(tmp_path / "agent.zip")
     assert load_agent(TrainConfig(), tmp_path / "agent.zip", env).update_precision == "fp32"
     assert load_agent(config, tmp_path / "agent.zip", env).update_precision == "bf16"
+
+
+def test_bf16_steps_see_the_weights_the_step_before_wrote() -> None:
+    """Autocast caches its bf16 copies of the weights until its context exits, and an optimiser
+    step does not refresh them: two gradient steps in one bf16 call must equal two calls."""
+    together, apart = make(LeanSAC), make(LeanSAC)
+    apart.policy.load_state_dict(together.policy.state_dict())
+    for agent, calls in ((together, [2]), (apart, [1, 1])):
+        agent.update_precision = "bf16"
+        fill_buffer(agent)
+        np.random.seed(6)
+        torch.manual_seed(6)
+        for steps in calls:
+            agent.train(gradient_steps=steps, batch_size=agent.batch_size)
+    assert_same(together, apart)
