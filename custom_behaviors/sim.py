@@ -68,6 +68,10 @@ class Simulation:
         self._saved_state: int | None = None
         # Every contact of the last step's substeps, as PyBullet's tuples, for `step_load`.
         self._step_points: list[tuple[Any, ...]] = []
+        # Bound once: BulletClient builds a new partial on every attribute lookup, and `step`
+        # makes two calls per substep (~5% of an env step, benchmarks/env_speed.py).
+        self._step_simulation = self.client.stepSimulation
+        self._contact_points = self.client.getContactPoints
 
     @property
     def control_period(self) -> float:
@@ -167,10 +171,11 @@ class Simulation:
 
     def step(self) -> None:
         """Advance one control period, keeping each substep's contacts for `step_load`."""
-        self._step_points = []
+        points: list[tuple[Any, ...]] = []
         for _ in range(self.substeps):
-            self.client.stepSimulation()
-            self._step_points.extend(self.client.getContactPoints())
+            self._step_simulation()
+            points.extend(self._contact_points())
+        self._step_points = points
 
     def step_load(
         self,

@@ -47,6 +47,10 @@ class CartesianController:
         self.lower = kinematics.lower_limits + limit_margin
         self.upper = kinematics.upper_limits - limit_margin
         self.max_joint_step = kinematics.velocity_limits * control_period
+        # Constant matrices of every call, built once (a step calls this once per env step).
+        self._damping_sq = self.damping**2 * np.eye(6)
+        self._conditioning = 1e-6 * np.eye(6)
+        self._identity = np.eye(7)
 
     def joint_targets(
         self, arm_q: np.ndarray, target_position: np.ndarray, target_rotation: np.ndarray
@@ -54,7 +58,6 @@ class CartesianController:
         """(7,) joint angles (radians) whose frame pose is as near the target as one step allows."""
         q = np.asarray(arm_q, dtype=float).copy()
         start = q.copy()
-        damping_sq = self.damping**2 * np.eye(6)
         for _ in range(self.iterations):
             self.kinematics.update(q)
             pose = self.kinematics.pose(self.frame_id)
@@ -63,9 +66,11 @@ class CartesianController:
             )
             jacobian = self.kinematics.jacobian(self.frame_id)
             jjt = jacobian @ jacobian.T
-            step = jacobian.T @ np.linalg.solve(jjt + damping_sq, error)
+            step = jacobian.T @ np.linalg.solve(jjt + self._damping_sq, error)
             # Projector onto the Jacobian's null space (a whisker of damping for conditioning).
-            nullspace = np.eye(7) - jacobian.T @ np.linalg.solve(jjt + 1e-6 * np.eye(6), jacobian)
+            nullspace = self._identity - jacobian.T @ np.linalg.solve(
+                jjt + self._conditioning, jacobian
+            )
             step += nullspace @ (self.nullspace_gain * (self.rest_posture - q))
             q = np.clip(q + step, self.lower, self.upper)
         q = start + np.clip(q - start, -self.max_joint_step, self.max_joint_step)
