@@ -68,10 +68,6 @@ class Simulation:
         self._saved_state: int | None = None
         # Every contact of the last step's substeps, as PyBullet's tuples, for `step_load`.
         self._step_points: list[tuple[Any, ...]] = []
-        # Bound once: BulletClient builds a new partial on every attribute lookup, and `step`
-        # makes two calls per substep (~5% of an env step, benchmarks/env_speed.py).
-        self._step_simulation = self.client.stepSimulation
-        self._contact_points = self.client.getContactPoints
 
     @property
     def control_period(self) -> float:
@@ -171,10 +167,12 @@ class Simulation:
 
     def step(self) -> None:
         """Advance one control period, keeping each substep's contacts for `step_load`."""
+        # Looked up once a step: BulletClient builds a new partial on every attribute lookup.
+        step_simulation, contact_points = self.client.stepSimulation, self.client.getContactPoints
         points: list[tuple[Any, ...]] = []
         for _ in range(self.substeps):
-            self._step_simulation()
-            points.extend(self._contact_points())
+            step_simulation()
+            points.extend(contact_points())
         self._step_points = points
 
     def step_load(
