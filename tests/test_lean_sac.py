@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 import torch
 from stable_baselines3 import SAC
-from stable_baselines3.common.logger import configure
 
-from custom_behaviors.training.agents import load_agent, make_agent
+from custom_behaviors.training.agents import load_agent, make_agent, without_sb3_log
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.lean_sac import LeanSAC
 
@@ -33,9 +32,10 @@ pytestmark = pytest.mark.usefixtures("one_torch_thread")
 def make(algorithm: type[SAC], **overrides: object) -> SAC:
     # Pendulum: a cheap continuous env with non-unit action bounds (+-2), so the action
     # rescaling in _sample_action is exercised too.
-    agent = algorithm("MlpPolicy", gym.make("Pendulum-v1"), **{**SETTINGS, **overrides})
-    agent.set_logger(configure(None, []))
-    return agent
+    # SB3's configure(None, ...) would make a /tmp/SB3-<time> folder for every agent.
+    return without_sb3_log(
+        algorithm("MlpPolicy", gym.make("Pendulum-v1"), **{**SETTINGS, **overrides})
+    )
 
 
 def fill_buffer(agent: SAC, count: int = 200) -> None:
@@ -149,7 +149,7 @@ def test_checkpoints_load_both_ways(tmp_path: Path) -> None:
     assert isinstance(from_sb3, LeanSAC)
     assert_same(sb3, from_sb3)
     # The optimiser states came along: both go on to the same parameters.
-    from_sb3.set_logger(configure(None, []))
+    without_sb3_log(from_sb3)
     from_sb3.replay_buffer = lean.replay_buffer
     train_both(sb3, from_sb3, gradient_steps=2, seed=5)
     assert_same(sb3, from_sb3)
