@@ -1,0 +1,105 @@
+"""What a run's r_theta pays a step, in the agent's units, beside the teacher's per-step intent.
+
+For scripted vertical presses pushed further and further past the cap's top (through the click
+to the stop), a hover, a side press and random actions, and for any policies given: the mean
+over steps 30-90 (the held part of a press) of 3 episodes each (seeds 100-102), with the
+contact force then. The agent's units are r_theta standardized as the run last fitted it,
+without an exploration bonus. Needs a scripted teacher (one with a per-step intent).
+
+    python benchmarks/reward_per_step.py RUN [--policy MODEL.zip ...]
+
+RUN is a run directory with a checkpoint; MODEL.zip an agent saved by training (a run's
+model.zip), on RUN's robot.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from custom_behaviors.env import RobotTaskEnv
+from custom_behaviors.episode import EpisodeRecord
+from custom_behaviors.reference_episodes import (
+    fingertip_press,
+    hover,
+    random_actions,
+    run_episode,
+    side_press,
+)
+from custom_behaviors.reward_learning.reward_ensemble import load_reward_model
+from custom_behaviors.teacher import load_teacher
+from custom_behaviors.training.agents import load_agent
+from custom_behaviors.training.checkpoint import REWARD_MODEL_FILE, read_state
+from custom_behaviors.training.rewards import LearnedReward, intent_source
+from custom_behaviors.training.run_directory import RunDirectory
+from custom_behaviors.training.summary import format_table
+
+HELD = slice(30, 90)  # steps of a scripted press that hold it (it is on the cap from ~11)
+SEEDS = (100, 101, 102)
+PUSHES_MM = (4, 6, 8, 10, 11, 12, 13, 15, 20, 30)  # past the cap's top; its stop is at 12
+
+
+def policy_episode(env: RobotTaskEnv, agent: object, seed: int) -> EpisodeRecord:
+    observation, _ = env.reset(seed=seed)
+    observations, actions, infos = [], [], []
+    truncated = False
+    while not truncated:
+        action = agent.predict(observation, deterministic=True)[0]
+        observation, _, _, truncated, info = env.step(action)
+        observations.append(observation)
+        actions.append(action)
+        infos.append(info)
+    return EpisodeRecord.from_steps(observations, actions, infos)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", type=Path, help="the run whose last r_theta is read")
+    parser.add_argument("--policy", type=Path, action="append", default=[], help="an agent .zip")
+    args = parser.parse_args()
+    run = RunDirectory.open(args.run)
+    config, checkpoint = run.config(), run.latest_checkpoint()
+    if checkpoint is None:
+        raise SystemExit(f"{args.run} has no checkpoint to read r_theta from")
+    scripted = intent_source(load_teacher(config.teacher))
+    if scripted is None:
+        raise SystemExit(f"{config.teacher} has no per-step intent to compare with")
+    learned = LearnedReward(load_reward_model(checkpoint / REWARD_MODEL_FILE), "standardize")
+    learned.load_state_dict(read_state(checkpoint).reward)
+    env = RobotTaskEnv(robot=config.robot, task=config.task)
+
+    cases: list[tuple[str, object]] = [
+        (f"vertical press, {mm} mm past the top", fingertip_press(push=mm / 1000))
+        for mm in PUSHES_MM
+    ]
+    cases += [("hover", hover), ("side press", side_press), ("random actions", random_actions)]
+    cases += [(f"policy {path}", load_agent(config, path, env=None)) for path in args.policy]
+    rows = []
+    for name, source in cases:
+        rewards, intents, forces = [], [], []
+        for seed in SEEDS:
+            episode = (
+                policy_episode(env, source, seed)
+                if name.startswith("policy")
+                else run_episode(env, source, seed)
+            )
+            rewards.append(learned.predict_rewards(episode.observations, episode.actions)[HELD])
+            intents.append(scripted.intent(episode)[HELD])
+            forces.append(np.asarray(episode.contact_force)[HELD])
+        rows.append(
+            [
+                name,
+                f"{np.mean(rewards):.2f}",
+                f"{np.mean(intents):.2f}",
+                f"{np.median(np.concatenate(forces)):.1f}",
+            ]
+        )
+    held = f"steps {HELD.start}-{HELD.stop}"
+    print(f"r_theta of {checkpoint} ({config.robot}); {held}, seeds {SEEDS}")
+    print(format_table(["episode", "agent reward", "intent", "force N (median)"], rows))
+
+
+if __name__ == "__main__":
+    main()
