@@ -20,7 +20,6 @@ from pathlib import Path
 import numpy as np
 
 from custom_behaviors.env import RobotTaskEnv
-from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.reference_episodes import (
     fingertip_press,
     hover,
@@ -32,6 +31,7 @@ from custom_behaviors.reward_learning.reward_ensemble import load_reward_model
 from custom_behaviors.teacher import load_teacher
 from custom_behaviors.training.agents import load_agent
 from custom_behaviors.training.checkpoint import REWARD_MODEL_FILE, read_state
+from custom_behaviors.training.evaluation import run_policy
 from custom_behaviors.training.rewards import LearnedReward, intent_source
 from custom_behaviors.training.run_directory import RunDirectory
 from custom_behaviors.training.summary import format_table
@@ -39,19 +39,6 @@ from custom_behaviors.training.summary import format_table
 HELD = slice(30, 90)  # steps of a scripted press that hold it (it is on the cap from ~11)
 SEEDS = (100, 101, 102)
 PUSHES_MM = (4, 6, 8, 10, 11, 12, 13, 15, 20, 30)  # past the cap's top; its stop is at 12
-
-
-def policy_episode(env: RobotTaskEnv, agent: object, seed: int) -> EpisodeRecord:
-    observation, _ = env.reset(seed=seed)
-    observations, actions, infos = [], [], []
-    truncated = False
-    while not truncated:
-        action = agent.predict(observation, deterministic=True)[0]
-        observation, _, _, truncated, info = env.step(action)
-        observations.append(observation)
-        actions.append(action)
-        infos.append(info)
-    return EpisodeRecord.from_steps(observations, actions, infos)
 
 
 def main() -> None:
@@ -79,12 +66,16 @@ def main() -> None:
     rows = []
     for name, source in cases:
         rewards, intents, forces = [], [], []
-        for seed in SEEDS:
-            episode = (
-                policy_episode(env, source, seed)
-                if name.startswith("policy")
-                else run_episode(env, source, seed)
+        if name.startswith("policy"):
+            episodes = run_policy(
+                env,
+                lambda obs, agent=source: agent.predict(obs, deterministic=True)[0],
+                len(SEEDS),
+                SEEDS[0],
             )
+        else:
+            episodes = [run_episode(env, source, seed) for seed in SEEDS]
+        for episode in episodes:
             rewards.append(learned.predict_rewards(episode.observations, episode.actions)[HELD])
             intents.append(scripted.intent(episode)[HELD])
             forces.append(np.asarray(episode.contact_force)[HELD])
