@@ -27,9 +27,9 @@ def native_bf16() -> bool:
 def training_precision(precision: Precision) -> Iterator[None]:
     """The context a training step's forward pass runs in: bf16 autocast, or nothing for fp32.
 
-    Measured in benchmarks/README.md: r_theta's update steps 2.85x faster on an Intel Xeon with
-    AMX ("Reward precision"), SAC's training env steps 1.36x on an AMD EPYC Zen 4 ("SAC
-    precision").
+    Measured in benchmarks/README.md: r_theta's update steps 2.5-2.85x faster on an Intel Xeon
+    with AMX ("Reward precision"); SAC's training env steps 1.17x fp32's at one torch thread and
+    1.04x at two on an AMD EPYC Zen 4 ("SAC precision").
     """
     # No cast cache: autocast keeps its bf16 copy of each weight until the context exits, and an
     # optimiser step inside the context does not refresh it, so a later forward (SAC's actor
