@@ -24,7 +24,7 @@ import torch
 from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.reference_episodes import HARD_PUSH, LIGHT_PUSH, fingertip_press, run_episode
 from custom_behaviors.reward_learning.reward_model import RewardModel, RewardModelConfig
-from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
+from custom_behaviors.reward_learning.scoring_buffer import ScoredSet, ScoringBuffer
 from custom_behaviors.training.agents import load_agent
 from custom_behaviors.training.evaluation import run_policy
 from custom_behaviors.training.run_directory import RunDirectory
@@ -33,7 +33,7 @@ SEEDS = (100, 101, 102)
 HARD_N = 40.0
 
 
-def retrained(variant: str, scored: object, round_size: int, updates: int) -> RewardModel:
+def retrained(variant: str, scored: ScoredSet, round_size: int, updates: int) -> RewardModel:
     obs_dim, act_dim = scored.states[0].shape[1], scored.actions[0].shape[1]
     model = RewardModel(obs_dim, act_dim, RewardModelConfig(seed=0))
     if variant.startswith("wd"):
@@ -63,7 +63,7 @@ def standardized_means(
     """Each group's mean reward in SDs of the model's rewards over the scored steps."""
 
     def rewards(states: np.ndarray) -> np.ndarray:
-        return model.predict_rewards(states, np.zeros((len(states), 4)))  # state-only: ignored
+        return model.predict_rewards(states)  # r_theta on the state, as the run trained it
 
     everything = rewards(scored_steps)
     return [float((rewards(g).mean() - everything.mean()) / everything.std()) for g in groups]
@@ -79,6 +79,8 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     config = RunDirectory.open(args.run).config()
+    if config.reward_input != "state":  # the retrain, as the figures, is of r_theta on states
+        raise SystemExit(f"{args.run} learned r_theta on {config.reward_input}; expected state")
     with ScoringBuffer(args.run / "scores.sqlite") as buffer:
         scored = buffer.scored()
     env = RobotTaskEnv(robot=config.robot, task=config.task)

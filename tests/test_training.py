@@ -421,27 +421,19 @@ def test_a_run_written_before_reward_scaling_keeps_training_on_raw_r_theta() -> 
     assert TrainConfig().reward_scaling == "standardize"
 
 
-def test_reward_precision_auto_records_what_the_cpu_runs(
-    monkeypatch: pytest.MonkeyPatch,
+@pytest.mark.parametrize("setting", ["reward_precision", "sac_precision"])
+def test_precision_auto_records_what_the_cpu_runs(
+    setting: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     for native, resolved in ((True, "bf16"), (False, "fp32")):
         monkeypatch.setattr(config_module, "native_bf16", lambda native=native: native)
-        assert TrainConfig(reward_precision="auto").reward_precision == resolved
-    assert TrainConfig(reward_precision="bf16").reward_precision == "bf16"
-    old = TrainConfig().to_dict()
-    del old["reward_precision"]  # a run written before the setting trained in fp32
-    assert TrainConfig.from_dict(old).reward_precision == "fp32"
+        assert getattr(TrainConfig(**{setting: "auto"}), setting) == resolved
+    old = TrainConfig(**{setting: "bf16"}).to_dict()
+    del old[setting]  # a run written before the setting trained in fp32
+    assert getattr(TrainConfig.from_dict(old), setting) == "fp32"
 
 
-def test_sac_precision_auto_records_what_the_cpu_runs_and_is_for_sac_only(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    for native, resolved in ((True, "bf16"), (False, "fp32")):
-        monkeypatch.setattr(config_module, "native_bf16", lambda native=native: native)
-        assert TrainConfig(sac_precision="auto").sac_precision == resolved
-    old = TrainConfig(sac_precision="bf16").to_dict()
-    del old["sac_precision"]  # a run written before the setting trained in fp32
-    assert TrainConfig.from_dict(old).sac_precision == "fp32"
+def test_sac_precision_is_for_sac_only(monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(UserError, match="--sac-precision bf16 is for --algorithm sac"):
         TrainConfig(algorithm="td3", sac_precision="bf16")
     monkeypatch.setattr(config_module, "native_bf16", lambda: True)
