@@ -74,20 +74,28 @@ def fingertip_press(tilt_deg: float = 0.0, push: float = PUSH, speed: float = 1.
 tip_press = fingertip_press()  # tip_vertical's style: vertical, fingertips straight down
 
 
-def side_press(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
-    """Gripper turned parallel to the table, its fingers' underside lowered onto the cap."""
-    button, tcp = info["button_position"], info["ee_position"]
-    horizontal = panda_tilt(info["approach_axis"]) > np.pi / 2 - 0.05
-    contact_height = button[2] + FINGER_HALF_THICKNESS
-    above = np.array([button[0], button[1], contact_height + ABOVE])
-    aligned = horizontal and np.linalg.norm((tcp - above)[:2]) < 0.005
-    target = (
-        np.array([button[0], button[1], contact_height - PUSH])
-        if aligned or tcp[2] < above[2] - 0.01
-        else above
-    )
-    translation = _toward(tcp, target, env.robot.max_step)
-    return np.append(translation, 1.0).astype(np.float32)
+def flat_press(push: float = PUSH) -> Policy:
+    """A policy: gripper turned parallel to the table, its fingers' underside lined up above the
+    cap, then lowered onto it, aiming `push` metres below its rest height."""
+
+    def policy(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
+        button, tcp = info["button_position"], info["ee_position"]
+        horizontal = panda_tilt(info["approach_axis"]) > np.pi / 2 - 0.05
+        contact_height = button[2] + FINGER_HALF_THICKNESS
+        above = np.array([button[0], button[1], contact_height + ABOVE])
+        aligned = horizontal and np.linalg.norm((tcp - above)[:2]) < 0.005
+        target = (
+            np.array([button[0], button[1], contact_height - push])
+            if aligned or tcp[2] < above[2] - 0.01
+            else above
+        )
+        translation = _toward(tcp, target, env.robot.max_step)
+        return np.append(translation, 1.0).astype(np.float32)
+
+    return policy
+
+
+side_press = flat_press()  # side_press's style: gripper flat, fingers' underside on the cap
 
 
 def hover(env: RobotTaskEnv, info: dict[str, Any]) -> np.ndarray:
@@ -222,6 +230,14 @@ REFERENCE_GROUPS: tuple[ReferenceGroup, ...] = (
     ),
     ReferenceGroup(
         "hard press", "vertical tip press past the stop, ~190 N", fingertip_press(push=HARD_PUSH)
+    ),
+    # The light press again with the flat hand: without it the only light press a set holds is
+    # a vertical one, and a reward learned from scores of the set can put a force preference on
+    # the pose instead (it paid a light flat press like a hard one; benchmarks/README.md).
+    ReferenceGroup(
+        "light side press",
+        f"side press {LIGHT_PUSH * 1000:g} mm deep, ~4 N",
+        flat_press(push=LIGHT_PUSH),
     ),
     variant_group(_TIP_STYLE, "late", "late tip press"),
     variant_group(_TIP_STYLE, "brief", "brief tip press"),
