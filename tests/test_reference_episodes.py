@@ -19,6 +19,7 @@ from custom_behaviors.reference_episodes import (
     Policy,
     brief,
     fingertip_press,
+    flat_press,
     hover,
     late,
     panda_tilt,
@@ -49,6 +50,19 @@ def test_light_normal_and_hard_presses_push_harder_in_that_order(env: RobotTaskE
     assert np.median(light.contact_force[light.is_success]) < 10.0  # ... at about the spring's 4 N
     assert np.median(normal.contact_force[normal.is_success]) > 20.0
     assert np.median(hard.contact_force[hard.is_success]) > 100.0
+
+
+def test_a_light_side_press_is_a_side_press_as_light_as_the_light_tip_press(
+    env: RobotTaskEnv,
+) -> None:
+    light, flat = (
+        run_episode(env, policy, seed=1) for policy in (flat_press(LIGHT_PUSH), side_press)
+    )
+    tip = run_episode(env, fingertip_press(push=LIGHT_PUSH), seed=1)
+    assert light.success and light.side_contact.any() and not light.fingertip_contact.any()
+    assert light.press_depth[-1] < TRAVEL - 0.001
+    forces = [np.median(e.contact_force[e.is_success]) for e in (light, tip, flat)]
+    assert forces[0] < 10.0 and abs(forces[0] - forces[1]) < 1.0 and forces[2] > 20.0
 
 
 def test_a_slow_press_presses_later(env: RobotTaskEnv) -> None:
