@@ -1,10 +1,10 @@
 """What a run's r_theta pays a step, in the agent's units, beside the teacher's per-step intent.
 
-For scripted vertical presses pushed further and further past the cap's top (through the click
-to the stop), a hover, a side press and random actions, and for any policies given: the mean
-over steps 30-90 (the held part of a press) of 3 episodes each (seeds 100-102), with the
-contact force then. The agent's units are r_theta standardized as the run last fitted it,
-without an exploration bonus. Needs a scripted teacher (one with a per-step intent).
+For scripted vertical presses and flat-hand side presses pushed further and further past the
+cap's top (through the click to the stop), a hover and random actions, and for any policies
+given: the mean over steps 30-90 (the held part of a press) of 3 episodes each (seeds 100-102),
+with the contact force then. The agent's units are r_theta standardized as the run last fitted
+it, without an exploration bonus. Needs a scripted teacher (one with a per-step intent).
 
     python benchmarks/reward_per_step.py RUN [--policy MODEL.zip ...]
 
@@ -22,10 +22,10 @@ import numpy as np
 from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.reference_episodes import (
     fingertip_press,
+    flat_press,
     hover,
     random_actions,
     run_episode,
-    side_press,
 )
 from custom_behaviors.reward_learning.reward_ensemble import load_reward_model
 from custom_behaviors.teacher import load_teacher
@@ -39,6 +39,7 @@ from custom_behaviors.training.summary import format_table
 HELD = slice(30, 90)  # steps of a scripted press that hold it (it is on the cap from ~11)
 SEEDS = (100, 101, 102)
 PUSHES_MM = (4, 6, 8, 10, 11, 12, 13, 15, 20, 30)  # past the cap's top; its stop is at 12
+FLAT_PUSHES_MM = (6, 8, 10, 15)  # the light side press is 8, side_press's style 15
 
 
 def main() -> None:
@@ -61,7 +62,10 @@ def main() -> None:
         (f"vertical press, {mm} mm past the top", fingertip_press(push=mm / 1000))
         for mm in PUSHES_MM
     ]
-    cases += [("hover", hover), ("side press", side_press), ("random actions", random_actions)]
+    cases += [
+        (f"side press, {mm} mm past the top", flat_press(push=mm / 1000)) for mm in FLAT_PUSHES_MM
+    ]
+    cases += [("hover", hover), ("random actions", random_actions)]
     cases += [(f"policy {path}", load_agent(config, path, env=None)) for path in args.policy]
     rows = []
     for name, source in cases:
