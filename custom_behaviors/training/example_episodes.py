@@ -5,8 +5,11 @@ that no early policy shows is missing from them: gentle_press's policies tapped 
 r_theta rated a steady light hold, which none of them showed, below the taps it had seen
 (benchmarks/README.md, "A force the robot can feel"). The examples are check-teacher's
 reference groups (every built-in style's press, a tilt sweep, slow, light and hard presses,
-late and brief presses, a hover, random actions), N episodes each, scored once as the run
-starts and counted in the feedback budget. They are seeded apart from the reference ranking's
+a light side press, late and brief presses, a hover, random actions), N episodes each, scored
+once as the run starts and counted in the feedback budget. A light press in two poses matters:
+with the vertical one alone, r_theta put gentle_press's force preference on the pose, and paid
+a light flat-hand press like a hard one (benchmarks/README.md, "The force preference put on
+the pose"). They are seeded apart from the reference ranking's
 episodes, so that the ranking still judges the reward on button places it was not taught.
 """
 
