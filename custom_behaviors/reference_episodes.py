@@ -37,6 +37,9 @@ LATE_START_FRACTION = 0.75
 RANDOM_MIN_EPISODES = 10  # 45 pairs: enough to tell how many of them a teacher's scores tie
 
 Policy = Callable[[RobotTaskEnv, dict[str, Any]], np.ndarray]
+# The robots the scripts drive (the Panda, with or without its wrist sensor) and their task.
+REFERENCE_ROBOTS = ("panda", "panda_wrist_force")
+REFERENCE_TASK = "push_button"
 
 
 def panda_tilt(approach_axis: np.ndarray) -> float:

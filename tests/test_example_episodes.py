@@ -71,7 +71,7 @@ def _examples(run_dir: Path) -> list[tuple[int, str, int]]:
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--example-episodes", "-1"], "--example-episodes -1: expected 0 or more"),
+        (["--example-episodes", "-2"], "--example-episodes -2: expected 0 or more"),
         (
             ["--example-episodes", "1", "--reward", "true"],
             "--example-episodes 1: examples are scored to teach a learned reward",
@@ -99,6 +99,35 @@ def test_examples_that_cannot_be_given_are_refused_leaving_nothing(
 def test_examples_need_a_robot_and_task_the_scripts_drive() -> None:
     with pytest.raises(UserError, match="--robot my_arm --task push_button"):
         check_example_settings(TrainConfig(robot="my_arm", example_episodes=1))
+
+
+@pytest.mark.parametrize(
+    ("settings", "expected"),
+    [
+        ({}, 2),  # a program scores a learned reward on the Panda: two examples a group
+        ({"robot": "panda_wrist_force"}, 2),
+        ({"teacher": "human"}, 0),  # a person asks for them
+        ({"max_feedback": 2 * 2 * len(REFERENCE_GROUPS) - 1}, 0),  # over half the budget
+        ({"max_feedback": 2 * 2 * len(REFERENCE_GROUPS)}, 2),
+        ({"feedback": "preferences"}, 0),
+        ({"reward": "true"}, 0),
+        ({"robot": "my_arm"}, 0),  # the scripts drive the Panda only
+        ({"example_episodes": 0}, 0),
+        ({"teacher": "human", "example_episodes": 1}, 1),
+    ],
+)
+def test_the_default_gives_examples_where_a_program_scores_and_they_fit(
+    settings: dict[str, object], expected: int
+) -> None:
+    config = TrainConfig(**settings)
+    assert config.example_episodes == expected
+    assert TrainConfig.from_dict(config.to_dict()).example_episodes == expected  # as resumed
+
+
+def test_a_run_from_before_the_examples_resumes_without_them() -> None:
+    old = TrainConfig().to_dict()
+    del old["example_episodes"]
+    assert TrainConfig.from_dict(old).example_episodes == 0
 
 
 @pytest.mark.slow

@@ -68,5 +68,7 @@ def test_no_ranking_where_it_does_not_fit(teacher: TipVertical) -> None:
     config = TrainConfig(teacher="tip_vertical")
     assert make_reference_ranking(replace(config, reference_episodes=0), teacher) is None
     assert make_reference_ranking(config, None) is None  # a person: no scripted judge
-    assert make_reference_ranking(replace(config, reward="true"), teacher) is None
+    assert (
+        make_reference_ranking(TrainConfig(teacher="tip_vertical", reward="true"), teacher) is None
+    )
     assert make_reference_ranking(replace(config, robot="my_arm.py:Arm"), teacher) is None

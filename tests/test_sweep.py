@@ -36,6 +36,7 @@ eval_every = 500
 eval_episodes = 2
 record_every = 0
 reference_episodes = 0
+example_episodes = 0
 checkpoint_every = 500
 stage1_every = 5
 batch_size = 32

@@ -47,6 +47,8 @@ TINY = [
     "0",
     "--reference-episodes",
     "0",  # the reference episodes take seconds a run; tested on their own
+    "--example-episodes",
+    "0",  # as do the scored examples (tests/test_example_episodes.py)
     "--quiet",
     # One torch thread: small nets on two crawl beside any other busy process (1.3x slower
     # measured beside a sweep), and the suite runs close to its 10 minutes.
@@ -67,6 +69,7 @@ def tiny_config(**overrides: object) -> TrainConfig:
         reward_updates=5,
         record_every=0,
         reference_episodes=0,
+        example_episodes=0,
         threads=1,
     )
     values.update(overrides)

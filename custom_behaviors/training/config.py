@@ -12,6 +12,7 @@ from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS
 from custom_behaviors.reward_learning.query_selection import QUERY_SELECTIONS
 from custom_behaviors.teacher_models import parse_imperfections
 from custom_behaviors.training.feedback_settings import (
+    DEFAULT_EXAMPLE_EPISODES,
     FEEDBACKS,
     PEBBLE_PRETRAIN_STEPS,
     PREFERENCE_SELECTIONS,
@@ -157,10 +158,12 @@ class TrainConfig:
     )
     # Not in the paper: benchmarks/README.md, "Scored examples".
     example_episodes: int = _setting(
-        0,
+        -1,
         "scores: before training, the teacher scores this many scripted example episodes of "
         "each of check-teacher's reference groups (presses of every kind, a hover, random "
-        "actions), from the --max-feedback budget (0: none, the paper's)",
+        "actions), from the --max-feedback budget (0: none, the paper's; -1: "
+        f"{DEFAULT_EXAMPLE_EPISODES} where a program scores, the scripts drive the robot and "
+        "they take at most half the budget, else 0)",
     )
     reward_updates: int = _setting(
         100,
@@ -266,7 +269,6 @@ class TrainConfig:
             "record_every",
             "record_episodes",
             "reference_episodes",
-            "example_episodes",
         ):
             if getattr(self, name) < 0:
                 raise UserError(
@@ -306,7 +308,7 @@ class TrainConfig:
             raise UserError(f"unknown settings {sorted(unknown)} in the run's config")
         # Settings that came later, as the runs written before them behaved: r_theta as it is,
         # the whole step budget, no exploration bonus, fp32 reward and SAC updates,
-        # confirmations at the next regular evaluation.
+        # confirmations at the next regular evaluation, no scored examples.
         old = {
             "reward_scaling": "none",
             "stop_style_success": 0.0,
@@ -314,6 +316,7 @@ class TrainConfig:
             "exploration_bonus": 0.0,
             "reward_precision": "fp32",
             "sac_precision": "fp32",
+            "example_episodes": 0,
         }
         return cls(**{**old, **values})
 

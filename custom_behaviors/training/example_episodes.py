@@ -18,13 +18,14 @@ from __future__ import annotations
 from custom_behaviors.env import RobotTaskEnv
 from custom_behaviors.episode import EpisodeRecord
 from custom_behaviors.errors import UserError
-from custom_behaviors.reference_episodes import REFERENCE_GROUPS, run_episode
-from custom_behaviors.training.config import TrainConfig
-from custom_behaviors.training.reference_ranking import (
+from custom_behaviors.reference_episodes import (
+    REFERENCE_GROUPS,
     REFERENCE_ROBOTS,
-    REFERENCE_SEED,
     REFERENCE_TASK,
+    run_episode,
 )
+from custom_behaviors.training.config import TrainConfig
+from custom_behaviors.training.reference_ranking import REFERENCE_SEED
 
 EXAMPLE_SEED = REFERENCE_SEED + 1_000  # the ranking's episodes are seeded 0, 1, ...
 

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 from custom_behaviors.env import EPISODE_LENGTH
 from custom_behaviors.errors import UserError
+from custom_behaviors.reference_episodes import REFERENCE_GROUPS, REFERENCE_ROBOTS, REFERENCE_TASK
 from custom_behaviors.teacher_models import parse_imperfections
 
 if TYPE_CHECKING:  # config.py calls this from TrainConfig.__post_init__
@@ -27,6 +28,13 @@ SCORES_STAGE1_MAX = 150
 # The exploration bonus's beta_0 with scores (benchmarks/README.md, "Exploration bonus"); the
 # PEBBLE baseline keeps PEBBLE's reward, without it.
 SCORES_EXPLORATION_BONUS = 0.5
+# Scored examples a group with scores (benchmarks/README.md, "The force preference put on the
+# pose"): with them both new teachers learned on 3 of 3 seeds, and gentle_press on none without.
+# Not where a person scores (34 clips before the arm moves: they ask for them), nor where they
+# would take more than EXAMPLES_MAX_SHARE of the budget.
+DEFAULT_EXAMPLE_EPISODES = 2
+EXAMPLES_MAX_SHARE = 0.5
+PERSON_TEACHERS = ("human",)
 # Imperfections that change a 0-10 score, and those that only an answer to a query has.
 SCORE_ONLY_IMPERFECTIONS = ("gauss", "integer")
 PREFERENCE_ONLY_IMPERFECTIONS = ("equal",)
@@ -48,11 +56,30 @@ def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
+def default_example_episodes(config: TrainConfig) -> int:
+    """DEFAULT_EXAMPLE_EPISODES for a program scoring a learned reward on the robots and task
+    the scripts drive, when they take at most EXAMPLES_MAX_SHARE of --max-feedback; else 0."""
+    fits = (
+        DEFAULT_EXAMPLE_EPISODES * len(REFERENCE_GROUPS) <= EXAMPLES_MAX_SHARE * config.max_feedback
+    )
+    scripted = config.robot in REFERENCE_ROBOTS and config.task == REFERENCE_TASK
+    taught = config.feedback == "scores" and config.reward == "learned"
+    by_program = config.teacher not in PERSON_TEACHERS
+    return DEFAULT_EXAMPLE_EPISODES if fits and scripted and taught and by_program else 0
+
+
 def check_feedback_settings(config: TrainConfig) -> None:
-    """Refuse settings of the other feedback kind; resolve `pretrain_steps`,
+    """Refuse settings of the other feedback kind; resolve `example_episodes`, `pretrain_steps`,
     `stage1_max_scores` and `exploration_bonus` (-1: the kind's default). Raises UserError
     naming the flag and its value."""
     preferences = config.feedback == "preferences"
+    if config.example_episodes < -1:
+        raise UserError(
+            f"--example-episodes {config.example_episodes}: expected 0 or more "
+            f"(-1: {DEFAULT_EXAMPLE_EPISODES} with scores where it fits, else 0)"
+        )
+    if config.example_episodes == -1:
+        config.example_episodes = default_example_episodes(config)
     if config.stage1_max_scores < -1:
         raise UserError(
             f"--stage1-max-scores {config.stage1_max_scores}: expected 0 or more "

@@ -21,15 +21,18 @@ from typing import Any, Protocol
 import numpy as np
 
 from custom_behaviors.env import RobotTaskEnv
-from custom_behaviors.reference_episodes import REFERENCE_GROUPS, reference_episodes
+from custom_behaviors.reference_episodes import (
+    REFERENCE_GROUPS,
+    REFERENCE_ROBOTS,
+    REFERENCE_TASK,
+    reference_episodes,
+)
 from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.teacher import ScriptedTeacher
 from custom_behaviors.training.config import TrainConfig
 
 # The scripted reference policies drive the Panda on this task (as check-teacher does); the
 # episodes are run on the run's own robot, so r_theta reads the observations it was trained on.
-REFERENCE_ROBOTS = ("panda", "panda_wrist_force")
-REFERENCE_TASK = "push_button"
 REFERENCE_SEED = 0  # one set for every run, whatever its seed: figures compare across seeds
 
 
