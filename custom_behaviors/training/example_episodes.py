@@ -9,8 +9,8 @@ a light side press, late and brief presses, a hover, random actions), N episodes
 once as the run starts and counted in the feedback budget. A light press in two poses matters:
 with the vertical one alone, r_theta put gentle_press's force preference on the pose, and paid
 a light flat-hand press like a hard one (benchmarks/README.md, "The force preference put on
-the pose"). They are seeded apart from the reference ranking's
-episodes, so that the ranking still judges the reward on button places it was not taught.
+the pose"). They are seeded apart from the reference ranking's episodes, so that the ranking
+still judges the reward on button places it was not taught.
 """
 
 from __future__ import annotations

@@ -28,10 +28,10 @@ SCORES_STAGE1_MAX = 150
 # The exploration bonus's beta_0 with scores (benchmarks/README.md, "Exploration bonus"); the
 # PEBBLE baseline keeps PEBBLE's reward, without it.
 SCORES_EXPLORATION_BONUS = 0.5
-# Scored examples a group with scores (benchmarks/README.md, "The force preference put on the
-# pose"): with them both new teachers learned on 3 of 3 seeds, and gentle_press on none without.
-# Not where a person scores (34 clips before the arm moves: they ask for them), nor where they
-# would take more than EXAMPLES_MAX_SHARE of the budget.
+# Scored examples per reference group, by default with scores (benchmarks/README.md, "The
+# force preference put on the pose"): with them both new teachers learned on 3 of 3 seeds, and
+# gentle_press on none of 3 without. Not where a person scores (34 clips before the arm moves:
+# they ask for them), nor where they would take more than EXAMPLES_MAX_SHARE of the budget.
 DEFAULT_EXAMPLE_EPISODES = 2
 EXAMPLES_MAX_SHARE = 0.5
 PERSON_TEACHERS = ("human",)

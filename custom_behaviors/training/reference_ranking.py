@@ -31,7 +31,7 @@ from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.teacher import ScriptedTeacher
 from custom_behaviors.training.config import TrainConfig
 
-# The scripted reference policies drive the Panda on this task (as check-teacher does); the
+# The scripted reference policies drive the Panda on REFERENCE_TASK (as check-teacher does); the
 # episodes are run on the run's own robot, so r_theta reads the observations it was trained on.
 REFERENCE_SEED = 0  # one set for every run, whatever its seed: figures compare across seeds
 
