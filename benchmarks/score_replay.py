@@ -17,12 +17,15 @@ combine, e.g. clean+updates20):
 - clean: the same, on the exact scores (what the noise costs);
 - uniform, hard: uniform pair sampling; hard labels;
 - updates20: 20 Adam steps a round instead of 100;
+- fit97: a round's steps stop once the pair accuracy over the last 10 reaches 0.97
+  (`--reward-fit-accuracy 0.97`);
 - decay: AdamW with weight decay 0.01 (not a product setting);
 - ensemble3: the mean return of three reward models seeded apart;
 - probit: labels P(j > i) = Phi((s_j - s_i) / (sqrt(2) sigma)), sigma = 0.89 (gauss:0.8's),
   the chance that the exact scores order the pair as the noisy ones do (not a product
   setting: the replay swaps the reward model's label function).
-Prints the mean tau over rounds and at three points per variant, over runs x noise seeds.
+Prints the mean tau over rounds and at three points per variant, over runs x noise seeds, and
+the Adam steps a round took (fewer than --updates where fit97 stopped them).
 `--scale` replays a teacher that scores the same episodes on a wider scale (linear, clipped);
 `--log-spread K` one whose scale is 10 ln(1 + K s / 10) / ln(1 + K) of the run's score s, which
 keeps the order of every pair (benchmarks/teachers/tip_vertical_wide.py is K = 20).
@@ -51,7 +54,17 @@ from custom_behaviors.teacher import load_teacher
 from custom_behaviors.teacher_models import ImperfectTeacher
 from custom_behaviors.training.summary import format_table
 
-CHANGES = ("default", "clean", "uniform", "hard", "updates20", "decay", "ensemble3", "probit")
+CHANGES = (
+    "default",
+    "clean",
+    "uniform",
+    "hard",
+    "updates20",
+    "fit97",
+    "decay",
+    "ensemble3",
+    "probit",
+)
 PROBIT_SIGMA = 0.89  # gauss:0.8's standard deviation
 
 
@@ -96,14 +109,16 @@ def replay(
     config: RewardModelConfig,
     args: argparse.Namespace,
     seed: int,
-) -> list[tuple[int, float]]:
-    """(scores seen, tau on the next --ahead episodes) after each round."""
+) -> list[tuple[int, float, float]]:
+    """(scores seen, tau on the next --ahead episodes, Adam steps taken) after each round."""
     obs_dim, act_dim = scored.states[0].shape[1], scored.actions[0].shape[1]
     changes = set(variant.split("+"))
     if "uniform" in changes:
         config = dataclasses.replace(config, pair_sampling="uniform")
     if "hard" in changes:
         config = dataclasses.replace(config, label_mode="hard")
+    if "fit97" in changes:
+        config = dataclasses.replace(config, fit_accuracy=0.97)
     copies = 3 if "ensemble3" in changes else 1
     models = [
         RewardModel(obs_dim, act_dim, dataclasses.replace(config, seed=seed + 1000 * k))
@@ -122,13 +137,12 @@ def replay(
         if len(train) < 2:
             continue
         with swapped_labels("probit" in changes):
-            for m in models:
-                m.update(scored.select(train, given), updates, rng)
+            taken = [m.update(scored.select(train, given), updates, rng)["steps"] for m in models]
         ahead = np.arange(seen, seen + args.ahead)
         states = [scored.states[i] for i in ahead]
         actions = [scored.actions[i] for i in ahead]
         returns = np.mean([m.predict_returns(states, actions) for m in models], axis=0)
-        out.append((seen, kendall_tau_b(returns, exact[ahead])))
+        out.append((seen, kendall_tau_b(returns, exact[ahead]), float(np.mean(taken))))
     return out
 
 
@@ -168,7 +182,7 @@ def main() -> None:
     unknown = sorted({c for v in variants for c in v.split("+")} - set(CHANGES))
     if unknown:
         parser.error(f"unknown variants {unknown}; expected some of {', '.join(CHANGES)}")
-    taus: dict[str, list[list[tuple[int, float]]]] = {v: [] for v in variants}
+    taus: dict[str, list[list[tuple[int, float, float]]]] = {v: [] for v in variants}
     started = time.perf_counter()
     for run in args.runs:
         settings = json.loads((run / "config.json").read_text())
@@ -193,22 +207,25 @@ def main() -> None:
                 )
                 print(
                     f"{run.name} noise seed {noise_seed} {variant}: mean tau "
-                    f"{np.mean([t for _, t in taus[variant][-1]]):.3f} "
+                    f"{np.mean([t for _, t, _ in taus[variant][-1]]):.3f}, "
+                    f"{np.mean([k for _, _, k in taus[variant][-1]]):.0f} steps a round "
                     f"({time.perf_counter() - started:.0f} s)",
                     flush=True,
                 )
     scale = f"log-spread {args.log_spread:g}" if args.log_spread else f"x{args.scale:g}"
-    marks = sorted({seen for curves in taus.values() for c in curves for seen, _ in c})
+    marks = sorted({seen for curves in taus.values() for c in curves for seen, _, _ in c})
     points = [marks[len(marks) // 4], marks[len(marks) // 2], marks[-1]]
     rows = []
     for variant, curves in taus.items():
-        means = [np.mean([t for _, t in c]) for c in curves]
-        at = [[dict(c).get(p, np.nan) for c in curves] for p in points]
+        means = [np.mean([t for _, t, _ in c]) for c in curves]
+        at = [[{seen: t for seen, t, _ in c}.get(p, np.nan) for c in curves] for p in points]
+        steps = np.mean([k for c in curves for _, _, k in c])
         rows.append(
             (
                 variant,
                 f"{np.mean(means):.3f} +- {np.std(means):.3f}",
                 *(f"{np.nanmean(a):.3f}" for a in at),
+                f"{steps:.0f}",
             )
         )
     print(
@@ -216,7 +233,8 @@ def main() -> None:
         f"episodes, noise {args.noise}, scores {scale}, {len(args.runs)} runs x "
         f"{args.noise_seeds} noise seeds"
     )
-    print(format_table(("variant", "mean over rounds", *(f"at {p} scores" for p in points)), rows))
+    header = ("variant", "mean over rounds", *(f"at {p} scores" for p in points), "steps a round")
+    print(format_table(header, rows))
 
 
 if __name__ == "__main__":

@@ -16,7 +16,9 @@ import torch
 from torch import nn
 
 from custom_behaviors.errors import UserError
+from custom_behaviors.reward_learning.ranking import kendall_tau_b
 from custom_behaviors.reward_learning.reward_model import (
+    FIT_WINDOW,
     RewardModel,
     RewardModelConfig,
     masked_returns,
@@ -206,3 +208,37 @@ def test_adaptive_labels_lose_less_to_noisy_scores_than_hard_ones(
     # clean scores they trail by 0.03-0.05. Smoothed labels cap each pair's Bradley-Terry logit.
     assert tau["adaptive", "noisy"] >= tau["hard", "noisy"] - 0.05, tau
     assert tau["adaptive", "noisy"] >= 0.6, tau
+
+
+def test_fit_accuracy_stops_an_update_once_a_window_of_steps_orders_its_pairs(
+    problem: SyntheticProblem,
+) -> None:
+    scored = _scored(problem.train[:20], problem.scores[:20])
+    full = RewardModel(OBS_DIM, ACT_DIM, SMALL)
+    early = RewardModel(OBS_DIM, ACT_DIM, replace(SMALL, fit_accuracy=0.97))
+    rng_full, rng_early = np.random.default_rng(4), np.random.default_rng(4)
+    ran = full.update(scored, 150, rng_full)
+    stopped = early.update(scored, 150, rng_early)
+    assert ran["steps"] == 150
+    assert FIT_WINDOW <= stopped["steps"] < 150
+    # The same seed stops at the same step with the same weights.
+    twin = RewardModel(OBS_DIM, ACT_DIM, replace(SMALL, fit_accuracy=0.97))
+    assert twin.update(scored, 150, np.random.default_rng(4))["steps"] == stopped["steps"]
+    for name, weights in early.net.state_dict().items():
+        assert torch.equal(weights, twin.net.state_dict()[name]), name
+    # Every pair was drawn up front, so the caller's generator moved as far either way.
+    assert rng_full.random() == rng_early.random()
+    # A model that stopped early orders its own pairs nearly as well as one that ran on.
+    returns = [m.predict_returns(scored.states) for m in (early, full)]
+    taus = [kendall_tau_b(r, scored.scores) for r in returns]
+    assert taus[0] >= 0.9 and taus[1] >= 0.9
+
+
+def test_fit_accuracy_that_no_window_reaches_takes_every_step(problem: SyntheticProblem) -> None:
+    # One trajectory scored 20 ways: no return can order a pair of copies, so no window fits.
+    states = [problem.train[0]] * 20
+    scores = np.linspace(0.0, 9.5, 20)
+    model = RewardModel(OBS_DIM, ACT_DIM, replace(SMALL, fit_accuracy=0.97))
+    assert model.update(_scored(states, scores), 30, np.random.default_rng(0))["steps"] == 30
+    with pytest.raises(UserError, match="fit_accuracy 1.5"):
+        RewardModelConfig(fit_accuracy=1.5)

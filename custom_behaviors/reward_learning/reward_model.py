@@ -25,6 +25,7 @@ from custom_behaviors.precision import training_precision
 from custom_behaviors.reward_learning.labels import label_pairs
 from custom_behaviors.reward_learning.pair_sampling import sample_pairs
 from custom_behaviors.reward_learning.reward_net import (
+    FIT_WINDOW,
     REWARD_INPUTS,
     RewardInput,
     RewardModelConfig,
@@ -104,7 +105,8 @@ class RewardModel:
         Input normalisation is refitted to `scored` first. Returns "loss" (cross-entropy, nats
         per pair, mean over the steps), "accuracy" (of the pairs with a non-tie label, the
         fraction whose preferred side had the larger return when the step was taken; NaN if
-        every label was a tie) and "num_trajectories". "entropy" pair sampling ranks its
+        every label was a tie), "steps" (taken: fewer than `num_steps` where
+        `config.fit_accuracy` stopped it) and "num_trajectories". "entropy" pair sampling ranks its
         candidates by the model as it is when the update starts.
         """
         n = len(scored)
@@ -143,6 +145,8 @@ class RewardModel:
 
         losses: list[float] = []
         agreed = decided_pairs = 0
+        # Per step: pairs agreed with and decided, for the early stop's window.
+        window: list[tuple[int, int]] = []
         self.net.train()
         for step in range(num_steps):
             # Each trajectory in the batch is run through the net once, cut to the batch's longest.
@@ -161,13 +165,17 @@ class RewardModel:
                 target = labels_t[step, :, 1]
                 decided = target != 0.5
                 agree = (logits[:, 1] > logits[:, 0]) == (target > 0.5)
-                agreed += int(agree[decided].sum())
-                decided_pairs += int(decided.sum())
+                window.append((int(agree[decided].sum()), int(decided.sum())))
+                agreed += window[-1][0]
+                decided_pairs += window[-1][1]
             losses.append(loss.item())
+            if cfg.fit_accuracy and _fitted(window, losses, cfg.fit_accuracy):
+                break
         self.net.eval()
         return {
             "loss": float(np.mean(losses)) if losses else float("nan"),
             "accuracy": agreed / decided_pairs if decided_pairs else float("nan"),
+            "steps": float(len(losses)),
             "num_trajectories": float(n),
         }
 
@@ -263,6 +271,19 @@ class RewardModel:
             return cls.from_state_dict(state)
         except UserError as error:
             raise UserError(f"{path}: {error}") from None
+
+
+def _fitted(window: list[tuple[int, int]], losses: list[float], fit_accuracy: float) -> bool:
+    """Whether an update may stop: the last `FIT_WINDOW` steps ordered at least `fit_accuracy`
+    of their decided pairs (each judged before its own step), and their mean loss is no lower
+    than the window's before. Both, because a net orders its training pairs long before its
+    returns' gaps settle where the labels put them (the loss still falls then)."""
+    if len(losses) < 2 * FIT_WINDOW:
+        return False
+    agreed, decided = (sum(column) for column in zip(*window[-FIT_WINDOW:]))
+    if decided == 0 or agreed / decided < fit_accuracy:
+        return False
+    return np.mean(losses[-FIT_WINDOW:]) >= np.mean(losses[-2 * FIT_WINDOW : -FIT_WINDOW])
 
 
 def read_reward_state(path: Path) -> Any:

@@ -19,6 +19,10 @@ from custom_behaviors.precision import PRECISIONS, Precision
 from custom_behaviors.reward_learning.labels import LABEL_MODES, LabelConstants, LabelMode
 from custom_behaviors.reward_learning.pair_sampling import PAIR_SAMPLINGS, PairSampling
 
+# Steps over which `RewardModelConfig.fit_accuracy` is judged (10 batches of 128 pairs), and
+# the loss compared with the window before.
+FIT_WINDOW = 10
+
 RewardInput = Literal["state", "state_action"]
 REWARD_INPUTS: tuple[str, ...] = get_args(RewardInput)
 
@@ -58,6 +62,10 @@ class RewardModelConfig:
     (the weights, Adam and every prediction stay fp32; `training_precision`)."""
     normalize_inputs: bool = True
     """Standardise each input dimension by the scored steps' mean and std, refit per update."""
+    fit_accuracy: float = 0.0
+    """Stop an update early once the last `FIT_WINDOW` steps' batches ordered this share of
+    their decided pairs and their loss no longer fell (0: every step). B-Pref stops at 0.97
+    training accuracy alone, for preferences."""
     seed: int = 0
     """Seed of the initial weights: the same seed (and update rng) gives the same model."""
 
@@ -70,6 +78,8 @@ class RewardModelConfig:
         ):
             if value not in allowed:
                 raise UserError(f"reward model {name} {value!r} is not one of {allowed}")
+        if not 0.0 <= self.fit_accuracy <= 1.0:
+            raise UserError(f"reward model fit_accuracy {self.fit_accuracy}: expected 0 (off) to 1")
         if self.batch_size < 1 or not self.hidden_sizes or min(self.hidden_sizes) < 1:
             raise UserError(
                 f"reward model needs batch_size >= 1 (got {self.batch_size}) and at least one "

@@ -170,6 +170,14 @@ class TrainConfig:
         "reward-model gradient steps after each scoring round (preferences: at most this many "
         "epochs over the answered queries, until a training accuracy of 0.97, as B-Pref)",
     )
+    # Not in the paper: measured in benchmarks/README.md ("A round's reward updates, stopped
+    # once they fit").
+    reward_fit_accuracy: float = _setting(
+        0.0,
+        "scores: stop a round's reward updates once r_theta orders this share of the decided "
+        "pairs of the last 10 steps' batches and their loss has stopped falling (0: all "
+        "--reward-updates steps)",
+    )
     reward_input: str = _setting(
         "state", "reward net input: state or state_action", ("state", "state_action")
     )
@@ -279,6 +287,11 @@ class TrainConfig:
                 f"--stop-style-success {self.stop_style_success}: "
                 f"expected a fraction in 0-1 (0: never stop early)"
             )
+        if not 0.0 <= self.reward_fit_accuracy <= 1.0:
+            raise UserError(
+                f"--reward-fit-accuracy {self.reward_fit_accuracy}: "
+                "expected a fraction in 0-1 (0: every --reward-updates step)"
+            )
         if not 0.0 <= self.stage2_switch <= 10.0:
             raise UserError(f"--stage2-switch {self.stage2_switch}: expected a score in 0-10")
         # One spelling for one chain ("0.8" and 0.8 are "gauss:0.8"), refused here if malformed.
@@ -308,7 +321,7 @@ class TrainConfig:
             raise UserError(f"unknown settings {sorted(unknown)} in the run's config")
         # Settings that came later, as the runs written before them behaved: r_theta as it is,
         # the whole step budget, no exploration bonus, fp32 reward and SAC updates,
-        # confirmations at the next regular evaluation, no scored examples.
+        # confirmations at the next regular evaluation, no scored examples, every reward step.
         old = {
             "reward_scaling": "none",
             "stop_style_success": 0.0,
@@ -317,6 +330,7 @@ class TrainConfig:
             "reward_precision": "fp32",
             "sac_precision": "fp32",
             "example_episodes": 0,
+            "reward_fit_accuracy": 0.0,
         }
         return cls(**{**old, **values})
 

@@ -44,6 +44,7 @@ SCORE_SETTINGS = {
     "pair_sampling": "priority",
     "query_selection": "kmeans",
     "example_episodes": 0,
+    "reward_fit_accuracy": 0.0,
 }
 PREFERENCE_SETTINGS = {
     "segment_length": 50,

@@ -46,6 +46,7 @@ def make_feedback(
         label_mode=config.label_mode,
         pair_sampling=config.pair_sampling,
         precision=config.reward_precision,
+        fit_accuracy=config.reward_fit_accuracy,
         seed=config.seed,
     )
     model: RewardModel | RewardEnsemble = (
