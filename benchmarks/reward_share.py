@@ -1,8 +1,9 @@
 """What share of a run's wall time the reward model takes: its updates and the relabelling.
 
-Reads what training already logs (each scoring round's `reward_update_seconds` and
-`relabel_seconds` in metrics.jsonl, and the wall seconds of the last evaluation), so it measures
-real runs as they ran, side by side with everything else on the machine:
+Reads what training already logs (each scoring round's `reward_update_seconds`,
+`relabel_seconds` and `reward_steps` in metrics.jsonl, and the wall seconds of the last
+evaluation), so it measures real runs as they ran, side by side with everything else on the
+machine:
 
     python benchmarks/reward_share.py sweeps/teachers          # every trial of a sweep
     python benchmarks/reward_share.py runs/side_press-seed0    # or run directories
@@ -41,6 +42,11 @@ def share(path: Path) -> dict[str, float] | None:
         "wall": evaluations[-1]["wall_seconds"],
         "update": sum(row.get("reward_update_seconds", 0.0) for row in rounds),
         "relabel": sum(row.get("relabel_seconds", 0.0) for row in rounds),
+        # Adam steps a round per net (fewer than --reward-updates where --reward-fit-accuracy
+        # stopped them); runs from before the count was logged show NaN.
+        "steps_a_round": statistics.fmean(row.get("reward_steps", float("nan")) for row in rounds)
+        if rounds
+        else float("nan"),
     }
 
 
@@ -49,7 +55,7 @@ def main() -> None:
     parser.add_argument("paths", nargs="+", type=Path, help="run directories or sweep folders")
     args = parser.parse_args()
     header = f"{'run':<34} {'rounds':>6} {'steps':>7} {'wall s':>7} {'update s':>8} "
-    print(header + f"{'relabel s':>9} {'share':>6}")
+    print(header + f"{'relabel s':>9} {'share':>6} {'Adam steps a round':>18}")
     shares = []
     for path in run_folders(args.paths):
         figures = share(path)
@@ -60,7 +66,7 @@ def main() -> None:
         print(
             f"{path.name:<34} {figures['rounds']:>6} {figures['env_steps']:>7} "
             f"{figures['wall']:>7.0f} {figures['update']:>8.1f} {figures['relabel']:>9.2f} "
-            f"{part:>6.1%}"
+            f"{part:>6.1%} {figures['steps_a_round']:>18.0f}"
         )
     if shares:
         print(
