@@ -17,8 +17,8 @@ combine, e.g. clean+updates20):
 - clean: the same, on the exact scores (what the noise costs);
 - uniform, hard: uniform pair sampling; hard labels;
 - updates20: 20 Adam steps a round instead of 100;
-- fit97: a round's steps stop once the pair accuracy over the last 10 reaches 0.97
-  (`--reward-fit-accuracy 0.97`);
+- fit97: a round's steps stop once the last 10 ordered 97% of their decided pairs and their
+  loss stopped falling (`--reward-fit-accuracy 0.97`);
 - decay: AdamW with weight decay 0.01 (not a product setting);
 - ensemble3: the mean return of three reward models seeded apart;
 - probit: labels P(j > i) = Phi((s_j - s_i) / (sqrt(2) sigma)), sigma = 0.89 (gauss:0.8's),

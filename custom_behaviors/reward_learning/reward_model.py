@@ -144,8 +144,7 @@ class RewardModel:
         labels_t = torch.from_numpy(labels.astype(np.float32))
 
         losses: list[float] = []
-        agreed = decided_pairs = 0
-        # Per step: pairs agreed with and decided, for the early stop's window.
+        # Per step: pairs agreed with and decided (the accuracy, and the early stop's window).
         window: list[tuple[int, int]] = []
         self.net.train()
         for step in range(num_steps):
@@ -166,12 +165,11 @@ class RewardModel:
                 decided = target != 0.5
                 agree = (logits[:, 1] > logits[:, 0]) == (target > 0.5)
                 window.append((int(agree[decided].sum()), int(decided.sum())))
-                agreed += window[-1][0]
-                decided_pairs += window[-1][1]
             losses.append(loss.item())
             if cfg.fit_accuracy and _fitted(window, losses, cfg.fit_accuracy):
                 break
         self.net.eval()
+        agreed, decided_pairs = (sum(column) for column in zip(*window)) if window else (0, 0)
         return {
             "loss": float(np.mean(losses)) if losses else float("nan"),
             "accuracy": agreed / decided_pairs if decided_pairs else float("nan"),
