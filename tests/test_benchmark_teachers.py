@@ -50,6 +50,15 @@ CASES: dict[str, tuple[str, Callable[[], Policy], dict[str, Callable[[], Policy]
             "tilt 75": lambda: fingertip_press(75.0),
         },
     ),
+    "tilted_tip_30": (
+        "tilted_tip_30.py:TiltedTip30",
+        lambda: fingertip_press(30.0),
+        {
+            "vertical tips": lambda: tip_press,  # tip_vertical's own press
+            "tilt 15": lambda: fingertip_press(15.0),  # satisfies tip_vertical, not this
+            "tilt 45": lambda: fingertip_press(45.0),
+        },
+    ),
     "gentle_press": (
         "gentle_press.py:GentlePress",
         lambda: fingertip_press(push=LIGHT_PUSH),
