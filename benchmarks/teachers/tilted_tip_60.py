@@ -61,6 +61,7 @@ class TiltedTip(ScriptedTeacher):
     def target_tilt_deg(self) -> float:
         """The style's tilt of the approach axis from pointing straight down, degrees: a class
         attribute of each subclass (abstract here, so this base is no teacher of its own)."""
+
     # The scripted tilt-60 press (on the cap from step ~11, held) averages an intent of ~0.88:
     # full marks a little above it, so that only a faster press scores 10 and near misses
     # stay ranked below (the default 0.65 would give every press at ~60 degrees a full 10).
