@@ -16,6 +16,7 @@ from custom_behaviors.training.feedback_settings import (
     FEEDBACKS,
     PEBBLE_PRETRAIN_STEPS,
     PREFERENCE_SELECTIONS,
+    RECHECKS,
     SCORES_EXPLORATION_BONUS,
     SCORES_STAGE1_MAX,
     SCORES_STAGE2_SWITCH,
@@ -209,6 +210,15 @@ class TrainConfig:
         "S2; a bare 0.8 means gauss:0.8), integer, mistake:E, myopic:G, skip:P; "
         "e.g. gauss:0.4,integer ('': none)",
     )
+    # Not in the paper: benchmarks/README.md, "Asking again about surprising scores".
+    recheck_scores: str = _setting(
+        "auto",
+        "scores: ask the teacher again about a score far from what the other scores expect "
+        "of the episode, and a third time if the answers disagree; the last answer counts "
+        "(auto: on for a teacher whose --teacher-noise draws afresh each time it is asked: "
+        "gauss, mistake, skip)",
+        RECHECKS,
+    )
     gamma: float = _setting(0.99, "discount")
     tau: float = _setting(0.005, "target network soft update rate")
     learning_rate: float = _setting(3e-4, "agent learning rate")
@@ -331,6 +341,7 @@ class TrainConfig:
             "sac_precision": "fp32",
             "example_episodes": 0,
             "reward_fit_accuracy": 0.0,
+            "recheck_scores": "off",
         }
         return cls(**{**old, **values})
 

@@ -25,6 +25,7 @@ from custom_behaviors.teacher import RoundEpisode, ScoringRound, Teacher, Teache
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.rewards import LearnedReward, intent_source
 from custom_behaviors.training.schedule import ScoringSchedule, episodes_left
+from custom_behaviors.training.score_recheck import AGREE_POINTS, MAX_ASKS, surprising
 
 
 class FeedbackLoop:
@@ -157,6 +158,9 @@ class FeedbackLoop:
         episodes = [*self.interrupted_round(), *(self._store(*pool[int(p)]) for p in picks)]
         self._interrupted = []
         answers = self.ask(episodes)
+        rechecked = self.recheck(episodes, answers) if self.config.recheck_scores == "on" else 0
+        if rechecked:
+            answers = self._current_answers(episodes)
         given = [score for score in answers if score is not None]
         if not self.config.query_pool:
             self.candidates = []  # the paper's pool: only the episodes since the last round
@@ -170,6 +174,8 @@ class FeedbackLoop:
             "feedback_kind": self.feedback_kind,
             "stage": self.schedule.stage,
         }
+        if self.config.recheck_scores == "on":
+            metrics["rechecked"] = rechecked
         if fidelity is not None:
             metrics["reward_fidelity"] = fidelity
         agreement = self.score_agreement(episodes, answers)
@@ -247,15 +253,17 @@ class FeedbackLoop:
                     )
         return self._interrupted
 
-    def ask(self, episodes: list[RoundEpisode]) -> list[float | None]:
+    def ask(self, episodes: list[RoundEpisode], again: bool = False) -> list[float | None]:
         """The teacher's answers to one round, committed as given; returns each episode's latest
-        score, in the round's order (None: skipped or left unanswered)."""
-        self.rounds += 1
+        score, in the round's order (None: skipped or left unanswered). `again`: the round's
+        surprising episodes asked about once more (`recheck`), each answer a revision."""
+        if not again:
+            self.rounds += 1
         scoring = ScoringRound(
             number=self.rounds,
             episodes=tuple(episodes),
             buffer_path=self.buffer.path,
-            answer=self._commit_answer,
+            answer=self._commit_revision if again else self._commit_answer,
             predicted_return=self._predicted_return,
             switch_to_stage2=self.schedule.switch_to_stage2,
         )
@@ -267,12 +275,53 @@ class FeedbackLoop:
                 f"{self.buffer.path}); fix the teacher, then "
                 f"`custom-behaviors train --resume {self.buffer.path.parent}`"
             ) from failure.__cause__
+        return self._current_answers(episodes)
+
+    def _current_answers(self, episodes: list[RoundEpisode]) -> list[float | None]:
         histories = [self.buffer.history(episode.trajectory_id) for episode in episodes]
         return [events[-1].score if events else None for events in histories]
 
     def _commit_answer(self, episode: RoundEpisode, score: float | None) -> None:
         # The buffer validates the score (the one place that does) and commits it at once.
         self.buffer.record_score(episode.trajectory_id, score, self.teacher.name)
+
+    def _commit_revision(self, episode: RoundEpisode, score: float | None) -> None:
+        # A skip when asked again keeps the first answer: passing is not a new judgement.
+        if score is not None:
+            self.buffer.revise_score(episode.trajectory_id, score, self.teacher.name)
+
+    def recheck(self, episodes: list[RoundEpisode], answers: list[float | None]) -> int:
+        """Ask again about the round's surprising answers (`training.score_recheck`), and once
+        more where the two answers disagree; the last answer is the score. Every ask is a score
+        of the budget. Returns how many episodes were asked again."""
+        scored = self.buffer.scored()
+        predicted = np.array(
+            [self._predicted_return(s, a) for s, a in zip(scored.states, scored.actions)]
+        )
+        returns = dict(zip(scored.ids.tolist(), predicted.tolist(), strict=True))
+        judged = [
+            (episode.trajectory_id, answer, returns.get(episode.trajectory_id, 0.0))
+            for episode, answer in zip(episodes, answers, strict=True)
+        ]
+        flags = surprising(judged, scored.ids, scored.scores, predicted, self.learned.trained)
+        # A script needs the episode's record to score it again (a resumed round has none).
+        pending = [
+            e for e, flag in zip(episodes, flags, strict=True) if flag and e.record is not None
+        ]
+        asked = 0
+        for _ in range(MAX_ASKS - 1):
+            pending = pending[: max(self.schedule.budget - self.scores_used, 0)]
+            if not pending:
+                break
+            asked = asked or len(pending)
+            before = self._current_answers(pending)
+            after = self.ask(pending, again=True)
+            pending = [
+                episode
+                for episode, first, second in zip(pending, before, after, strict=True)
+                if first is not None and second is not None and abs(first - second) > AGREE_POINTS
+            ]
+        return asked
 
     def _predicted_return(self, states: np.ndarray, actions: np.ndarray) -> float:
         if not self.learned.trained:

@@ -35,6 +35,9 @@ SCORES_EXPLORATION_BONUS = 0.5
 DEFAULT_EXAMPLE_EPISODES = 2
 EXAMPLES_MAX_SHARE = 0.5
 PERSON_TEACHERS = ("human",)
+RECHECKS = ("auto", "on", "off")
+# Imperfections drawn afresh at each ask: asking again about a surprising score can undo them.
+REDRAWN_IMPERFECTIONS = ("gauss", "mistake", "skip")
 # Imperfections that change a 0-10 score, and those that only an answer to a query has.
 SCORE_ONLY_IMPERFECTIONS = ("gauss", "integer")
 PREFERENCE_ONLY_IMPERFECTIONS = ("equal",)
@@ -98,6 +101,7 @@ def check_feedback_settings(config: TrainConfig) -> None:
             f"{config.exploration_decay}: expected a bonus of 0 or more (-1: "
             f"{SCORES_EXPLORATION_BONUS} with scores, 0 with preferences) and a decay in [0, 1)"
         )
+    _resolve_recheck(config)
     if config.pretrain_steps < -1:
         raise UserError(
             f"--pretrain-steps {config.pretrain_steps}: expected 0 or more "
@@ -145,4 +149,26 @@ def check_feedback_settings(config: TrainConfig) -> None:
         raise UserError(
             f"--segment-length {config.segment_length}: longer than an episode "
             f"({EPISODE_LENGTH} steps); expected 1-{EPISODE_LENGTH}"
+        )
+
+
+def _resolve_recheck(config: TrainConfig) -> None:
+    """`recheck_scores` auto: on where asking again can change the answer (a program's scores
+    through a redrawn imperfection); "on" where nothing can be asked again is refused."""
+    taught_by_scores = config.feedback == "scores" and config.reward == "learned"
+    if config.recheck_scores == "auto":
+        redrawn = any(
+            step.kind in REDRAWN_IMPERFECTIONS for step in parse_imperfections(config.teacher_noise)
+        )
+        by_program = config.teacher not in PERSON_TEACHERS
+        config.recheck_scores = "on" if taught_by_scores and redrawn and by_program else "off"
+    elif config.recheck_scores == "on" and not taught_by_scores:
+        raise UserError(
+            f"--recheck-scores on asks again about scores; this run's feedback is "
+            f"{config.feedback} with --reward {config.reward}: leave it at auto or off"
+        )
+    elif config.recheck_scores == "on" and config.teacher in PERSON_TEACHERS:
+        raise UserError(
+            f"--recheck-scores on: the scoring page cannot ask teacher {config.teacher!r} about "
+            "an episode again yet; leave it at auto or off"
         )
