@@ -440,6 +440,31 @@ def test_an_archive_goes_on_from_a_sweep_that_pinned_an_old_default_and_keeps_it
         archive_sweep(out, dest)
 
 
+def test_a_spec_with_more_seeds_goes_on_in_the_same_folder_and_archive(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    for module in (cross_check, report):
+        monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
+    out, dest = tmp_path / "out", tmp_path / "archive"
+    grid = {"grid": {"label_mode": ["adaptive"]}}
+    write_sweep(out, parse_spec({**grid, "seeds": {"values": [0]}}), tmp_path / "spec.toml")
+    fake_trial(out / "trials/label_mode=adaptive-seed0", [(1000, 5, 0.9)], True)
+    archive_sweep(out, dest)
+    held = sorted(str(p) for p in out.rglob("*"))
+    more = parse_spec({**grid, "seeds": {"values": [2, 0, 1]}})
+    assert check_out(out, more, tmp_path / "more.toml") == ["seeds"]
+    assert sorted(str(p) for p in out.rglob("*")) == held  # checking writes nothing
+    # A seed dropped is another comparison, with or without seeds added.
+    for values in ([1], [1, 2]):
+        with pytest.raises(UserError, match="differs in seeds"):
+            check_out(out, parse_spec({**grid, "seeds": {"values": values}}), tmp_path / "x.toml")
+    write_sweep(out, more, tmp_path / "more.toml")
+    fake_trial(out / "trials/label_mode=adaptive-seed1", [(1000, 5, 0.8)], True)
+    # The archive of the one-seed sweep takes the new seed, and keeps the old.
+    assert archive_sweep(out, dest) == ["label_mode=adaptive-seed0", "label_mode=adaptive-seed1"]
+    assert read_sweep(dest)["spec"]["seeds"] == [2, 0, 1]
+
+
 @pytest.mark.slow
 def test_a_killed_sweep_resumes_without_rerunning_finished_trials(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]

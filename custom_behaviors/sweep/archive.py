@@ -27,6 +27,7 @@ from custom_behaviors.sweep.out_folder import (
     SWEEP_FILE,
     read_sweep,
     read_trials,
+    seeds_added,
     spec_differences,
     trials_resolving_otherwise,
 )
@@ -85,11 +86,14 @@ def archive_sweep(
 
 def _is_archive_of(dest: Path, out: Path, spec: dict[str, Any]) -> bool:
     """Whether `dest` archives the sweep in `out`: the same spec, or one that `out` went on
-    from with another [base] (see `out_folder`), whose archived trials resolve alike under
-    the spec `out` holds now."""
+    from with more seeds or another [base] (see `out_folder`), whose archived trials resolve
+    alike under the spec `out` holds now."""
     if not (dest / SWEEP_FILE).is_file():
         return False
-    changed = spec_differences(read_sweep(dest)["spec"], spec)
+    held = read_sweep(dest)["spec"]
+    changed = spec_differences(held, spec)
+    if "seeds" in changed and seeds_added(held, spec):  # `out` went on to more seeds
+        changed.remove("seeds")
     if changed != ["base"]:
         return changed == []
     return not trials_resolving_otherwise(dest, read_trials(out))

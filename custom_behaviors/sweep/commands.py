@@ -122,13 +122,18 @@ def _sweep(args: argparse.Namespace) -> int:
     _check_counts(args)
     spec = load_spec(args.spec)  # everything is checked before Ray starts or OUT is made
     out = args.out if args.out is not None else Path("sweeps") / args.spec.stem
-    rebased = check_out(out, spec, args.spec)
+    changed = check_out(out, spec, args.spec)
     require_ray()
     check_address(args.address)
-    if rebased:
+    if "base" in changed:
         print(
             f"sweep: {args.spec}'s [base] differs from the one {out} was started with; every "
             "trial run so far resolves alike under it, so the sweep goes on under this spec"
+        )
+    if "seeds" in changed:
+        print(
+            f"sweep: {args.spec} adds seeds to those {out} was started with; the trials run "
+            "so far are kept, and the new seeds' trials run"
         )
     write_sweep(out, spec, args.spec)
     failed = run_sweep(spec.trials(), out, args.address, args.max_concurrent, args.cross_episodes)

@@ -9,7 +9,9 @@ The folder is bound to one comparison: a second spec in the same OUT would mix t
 not belong to one, so it is refused; the same spec again resumes the sweep. A spec that differs
 only in [base] is the same comparison when every trial run so far resolves under it to the
 settings it was run with: that is how a sweep goes on after a default changes (pin the old value
-in [base]), and the folder then holds the new spec.
+in [base]), and the folder then holds the new spec. A spec whose [seeds] adds seeds to the held
+ones (in any order, none dropped) is the same comparison on more seeds: its trials run, those run
+so far are kept.
 """
 
 from __future__ import annotations
@@ -34,8 +36,9 @@ RUN_TIME_SETTINGS = ("threads", "total_steps")
 def check_out(out: Path, spec: SweepSpec, source: Path) -> list[str]:
     """Refuse an OUT that holds something other than this spec's sweep; writes nothing.
 
-    Returns the sections in which the spec differs from the one OUT was started with: none, or
-    ["base"] when every trial run so far resolves alike under the new one."""
+    Returns the sections in which the spec differs from the one OUT was started with: none,
+    "base" when every trial run so far resolves alike under the new one, "seeds" when it only
+    adds seeds."""
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: is a file, expected a folder for the sweep")
     if not out.is_dir() or not any(out.iterdir()):
@@ -45,8 +48,13 @@ def check_out(out: Path, spec: SweepSpec, source: Path) -> list[str]:
             f"--out {out}: the folder is not empty and holds no {SWEEP_FILE}, so it is "
             "not a sweep; give an empty or new folder"
         )
-    changed = spec_differences(read_sweep(out)["spec"], spec.to_dict())
-    if changed not in ([], ["base"]):
+    held = read_sweep(out)["spec"]
+    changed = spec_differences(held, spec.to_dict())
+    if "seeds" in changed and seeds_added(held, spec.to_dict()):
+        changed = [section for section in changed if section != "seeds"] + ["seeds"]
+    if not set(changed) <= {"base", "seeds"} or (
+        "seeds" in changed and not seeds_added(held, spec.to_dict())
+    ):
         raise UserError(
             f"--out {out} holds a sweep of a different spec (it differs in {', '.join(changed)}): "
             f"{source} would mix its trials with those; give another --out, or the spec it was "
@@ -60,6 +68,12 @@ def spec_differences(held: dict[str, Any], given: dict[str, Any]) -> list[str]:
     """The sections (base, grid, seeds) in which two specs differ, compared portably."""
     held, given = _portable_spec(held), _portable_spec(given)
     return sorted(key for key in set(held) | set(given) if held.get(key) != given.get(key))
+
+
+def seeds_added(held: dict[str, Any], given: dict[str, Any]) -> bool:
+    """Whether `given`'s seeds are `held`'s and more (the same comparison on more seeds)."""
+    before, after = held.get("seeds", []), given.get("seeds", [])
+    return set(before) < set(after)
 
 
 def settings_differences(held: dict[str, Any], given: dict[str, Any]) -> list[str]:
