@@ -135,13 +135,14 @@ def test_off_asks_each_episode_once(tmp_path: Path) -> None:
     ("noise", "expected"),
     [
         ("mistake:0.1", "on"),
-        ("gauss:0.8", "on"),
-        ("skip:0.2", "on"),
+        ("gauss:0.4,integer,mistake:0.1", "on"),
+        ("gauss:0.8", "off"),
+        ("skip:0.2", "off"),
         ("integer", "off"),
         ("", "off"),
     ],
 )
-def test_auto_asks_again_only_where_an_answer_is_drawn_afresh(noise: str, expected: str) -> None:
+def test_auto_asks_again_where_the_teacher_makes_mistakes(noise: str, expected: str) -> None:
     assert TrainConfig(teacher_noise=noise).recheck_scores == expected
 
 

@@ -215,8 +215,7 @@ class TrainConfig:
         "auto",
         "scores: ask the teacher again about a score far from what the other scores expect "
         "of the episode, and a third time if the answers disagree; the last answer counts "
-        "(auto: on for a teacher whose --teacher-noise draws afresh each time it is asked: "
-        "gauss, mistake, skip)",
+        "(auto: on for a program whose --teacher-noise makes mistakes, mistake:E)",
         RECHECKS,
     )
     gamma: float = _setting(0.99, "discount")

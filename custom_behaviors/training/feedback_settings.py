@@ -36,8 +36,11 @@ DEFAULT_EXAMPLE_EPISODES = 2
 EXAMPLES_MAX_SHARE = 0.5
 PERSON_TEACHERS = ("human",)
 RECHECKS = ("auto", "on", "off")
-# Imperfections drawn afresh at each ask: asking again about a surprising score can undo them.
-REDRAWN_IMPERFECTIONS = ("gauss", "mistake", "skip")
+# Imperfections that --recheck-scores auto asks again about: a mistake is drawn afresh at each
+# ask, so a second answer undoes it (benchmarks/README.md, "Asking again about surprising
+# scores"). Gaussian noise is redrawn too, but a draw rarely lies 2 points out (sigma 0.9 at
+# 0.8) and asking again under it is not measured; integer, myopic and skip give the same value.
+REDRAWN_IMPERFECTIONS = ("mistake",)
 # Imperfections that change a 0-10 score, and those that only an answer to a query has.
 SCORE_ONLY_IMPERFECTIONS = ("gauss", "integer")
 PREFERENCE_ONLY_IMPERFECTIONS = ("equal",)
@@ -153,8 +156,8 @@ def check_feedback_settings(config: TrainConfig) -> None:
 
 
 def _resolve_recheck(config: TrainConfig) -> None:
-    """`recheck_scores` auto: on where asking again can change the answer (a program's scores
-    through a redrawn imperfection); "on" where nothing can be asked again is refused."""
+    """`recheck_scores` auto: on where asking again undoes an imperfection (a program's scores
+    through mistakes); "on" where nothing can be asked again is refused."""
     taught_by_scores = config.feedback == "scores" and config.reward == "learned"
     if config.recheck_scores == "auto":
         redrawn = any(
