@@ -42,7 +42,12 @@ RESUME_EXTENDS = ("total_steps", "max_feedback")  # the budgets a resumed run ma
 def _train(args: argparse.Namespace) -> int:
     from custom_behaviors.training.preflight import check_plugins
     from custom_behaviors.training.run_directory import RunDirectory
-    from custom_behaviors.training.summary import reference_line, stop_line, summary_table
+    from custom_behaviors.training.summary import (
+        recheck_line,
+        reference_line,
+        stop_line,
+        summary_table,
+    )
     from custom_behaviors.training.thread_advice import busy_cores, busy_machine_note
     from custom_behaviors.training.trainer import Trainer
 
@@ -108,8 +113,9 @@ def _train(args: argparse.Namespace) -> int:
         ) from None
     print(summary_table([summary]))
     print(stop_line(summary, trainer.config))
-    if (line := reference_line(summary)) is not None:
-        print(line)
+    for line in (reference_line(summary), recheck_line(summary)):
+        if line is not None:
+            print(line)
     return 0
 
 

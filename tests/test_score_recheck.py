@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from custom_behaviors.cli import main
 from custom_behaviors.errors import UserError
 from custom_behaviors.reward_learning.reward_model import RewardModel
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
@@ -15,8 +16,11 @@ from custom_behaviors.teacher import Teacher
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.feedback_loop import FeedbackLoop
 from custom_behaviors.training.rewards import LearnedReward
+from custom_behaviors.training.run_directory import RunDirectory
 from custom_behaviors.training.score_recheck import SURPRISE_MIN_POINTS, surprising
+from custom_behaviors.training.summary import recheck_line
 from tests.episode_factory import random_wander_episode
+from tests.test_training import TINY
 
 
 def _buffer(scores: list[float], predicted: list[float] | None = None):
@@ -163,3 +167,29 @@ def test_a_run_written_before_rechecks_resumes_without_them() -> None:
     settings = TrainConfig(teacher_noise="mistake:0.1").to_dict()
     del settings["recheck_scores"]
     assert TrainConfig.from_dict(settings).recheck_scores == "off"
+
+
+def test_the_summary_says_how_many_episodes_were_asked_again(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run_dir = tmp_path / "run"
+    args = ["train", "--teacher", "side_press", "--teacher-noise", "mistake:0.5"]
+    assert main([*args, "--run-dir", str(run_dir), *TINY]) == 0
+    (summary,) = RunDirectory.open(run_dir).metrics("summary")
+    assert summary["episodes_scored"] == 5  # one stage-1 round in 12 episodes
+    with ScoringBuffer(run_dir / "scores.sqlite") as buffer:
+        assert summary["asked_again"] == buffer.num_scored_more_than_once()[1]
+        assert summary["scores_used"] == buffer.num_scores_given
+    assert (
+        f"asked again: {summary['asked_again']} of the 5 episodes scored were surprising "
+        f"(--recheck-scores); {summary['scores_used']} scores in all"
+    ) in capsys.readouterr().out
+
+
+def test_the_loop_counts_episodes_asked_again_and_a_run_without_rechecks_has_no_line(
+    tmp_path: Path,
+) -> None:
+    loop = _loop(tmp_path / "scores.sqlite", FirstGuessWrong(wrong={7}))
+    _rounds(loop, 20)
+    assert loop.recheck_summary() == {"episodes_scored": 10, "asked_again": 1}
+    assert recheck_line({"env_steps": 1000}) is None

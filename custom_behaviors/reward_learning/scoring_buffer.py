@@ -276,6 +276,14 @@ class ScoringBuffer(SqliteFile):
         query = "SELECT COUNT(*) FROM score_events WHERE score IS NOT NULL"
         return int(self._conn.execute(query).fetchone()[0])
 
+    def num_scored_more_than_once(self) -> tuple[int, int]:
+        """(trajectories with a score, those scored more than once: asked again or revised)."""
+        counts = self._conn.execute(
+            "SELECT COUNT(*), COALESCE(SUM(n > 1), 0) FROM (SELECT COUNT(*) AS n FROM "
+            "score_events WHERE score IS NOT NULL GROUP BY trajectory_id)"
+        ).fetchone()
+        return int(counts[0]), int(counts[1])
+
     def scored(self) -> ScoredSet:
         """Every trajectory whose current answer is a score, by increasing id."""
         rows = self._conn.execute(

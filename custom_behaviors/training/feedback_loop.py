@@ -290,6 +290,11 @@ class FeedbackLoop:
         if score is not None:
             self.buffer.revise_score(episode.trajectory_id, score, self.teacher.name)
 
+    def recheck_summary(self) -> dict[str, int]:
+        """For the run's summary: episodes scored, and how many of them were asked again."""
+        scored, again = self.buffer.num_scored_more_than_once()
+        return {"episodes_scored": scored, "asked_again": again}
+
     def recheck(self, episodes: list[RoundEpisode], answers: list[float | None]) -> int:
         """Ask again about the round's surprising answers (`training.score_recheck`), and once
         more where the two answers disagree; the last answer is the score. Every ask is a score

@@ -80,3 +80,13 @@ def reference_line(summary: dict[str, Any]) -> str | None:
         f"(the teacher scores it {summary['reference_first_score']:.1f}); "
         f"reference fidelity {summary['reference_fidelity']:.2f}"
     )
+
+
+def recheck_line(summary: dict[str, Any]) -> str | None:
+    """How many episodes the run asked the teacher about again (None: rechecks were off)."""
+    if "asked_again" not in summary:
+        return None
+    return (
+        f"asked again: {summary['asked_again']} of the {summary['episodes_scored']} episodes "
+        f"scored were surprising (--recheck-scores); {summary['scores_used']} scores in all"
+    )

@@ -328,6 +328,8 @@ class Trainer:
             self.checkpoint(steps)
             self.agent.save(self.run.path / layout.FINAL_MODEL)
             self.learned.model.save(self.run.path / layout.FINAL_REWARD_MODEL)
+            # Read before close(), which closes the scoring buffer.
+            rechecks = self.loop.recheck_summary() if self.config.recheck_scores == "on" else {}
         finally:
             if self.bar is not None:
                 self.bar.close()
@@ -338,6 +340,7 @@ class Trainer:
             "reward": self.config.reward,
             "feedback_kind": self.loop.feedback_kind,
             "stopped": "satisfied" if self.satisfied else "step budget",
+            **rechecks,
         }
         self.run.log("summary", **summary)
         return summary
