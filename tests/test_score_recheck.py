@@ -127,6 +127,14 @@ def test_no_budget_left_means_no_recheck(tmp_path: Path) -> None:
     assert second["rechecked"] == 0 and 9.0 in second["scores"] and loop.scores_used == 10
 
 
+def test_an_interactive_teacher_is_not_asked_again(tmp_path: Path) -> None:
+    teacher = FirstGuessWrong(wrong={7})
+    teacher.interactive = True  # a plugin page of its own: it answers through score_round
+    loop = _loop(tmp_path / "scores.sqlite", teacher)
+    _, second = _rounds(loop, 20)
+    assert second["rechecked"] == 0 and 9.0 in second["scores"] and teacher.asks == 10
+
+
 def test_off_asks_each_episode_once(tmp_path: Path) -> None:
     teacher = FirstGuessWrong(wrong={7})
     loop = _loop(tmp_path / "scores.sqlite", teacher)

@@ -158,7 +158,9 @@ class FeedbackLoop:
         episodes = [*self.interrupted_round(), *(self._store(*pool[int(p)]) for p in picks)]
         self._interrupted = []
         answers = self.ask(episodes)
-        rechecked = self.recheck(episodes, answers) if self.config.recheck_scores == "on" else 0
+        # An interactive teacher answers through its own page, which cannot ask again yet.
+        recheck = self.config.recheck_scores == "on" and not self.teacher.interactive
+        rechecked = self.recheck(episodes, answers) if recheck else 0
         if rechecked:
             answers = self._current_answers(episodes)
         given = [score for score in answers if score is not None]
