@@ -293,11 +293,16 @@ def fake_trial(path: Path, evals: list[tuple[int, int, float]], finished: bool) 
 
 
 @pytest.fixture
-def partial_sweep(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+def two_teachers(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The installed teachers are the two that the fake trials' cross-teacher caches cover."""
+    for module in (cross_check, report):
+        monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
+
+
+@pytest.fixture
+def partial_sweep(tmp_path: Path, two_teachers: None) -> Path:
     """A label-mode sweep cut short: adaptive seeds 0-1 finished, seed 2 running; hard seed 0
     running, past the target already, seeds 1-2 not begun. (env steps, scores, style) rows."""
-    for module in (cross_check, report):  # the teachers the fake caches cover
-        monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
     out = tmp_path / "out"
     grid = {"label_mode": ["adaptive", "hard"]}
     spec = parse_spec({"grid": grid, "seeds": {"values": [0, 1, 2]}})
@@ -364,10 +369,8 @@ def test_the_report_reads_style_success_at_feedback_budgets(
 
 
 def test_an_archive_keeps_what_the_report_needs_and_counts_as_finished_trials(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], two_teachers: None
 ) -> None:
-    for module in (cross_check, report):
-        monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
     out, dest = tmp_path / "out", tmp_path / "archive"
     spec = parse_spec({"grid": {"label_mode": ["adaptive"]}, "seeds": {"values": [0, 1]}})
     write_sweep(out, spec, tmp_path / "spec.toml")
@@ -414,10 +417,8 @@ def test_an_archive_keeps_what_the_report_needs_and_counts_as_finished_trials(
 
 
 def test_an_archive_goes_on_from_a_sweep_that_pinned_an_old_default_and_keeps_its_trials(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, two_teachers: None
 ) -> None:
-    for module in (cross_check, report):
-        monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
     out, dest = tmp_path / "out", tmp_path / "archive"
     seeds = {"seeds": {"values": [0, 1]}, "grid": {"label_mode": ["adaptive"]}}
     write_sweep(out, parse_spec(seeds), tmp_path / "spec.toml")
@@ -441,10 +442,8 @@ def test_an_archive_goes_on_from_a_sweep_that_pinned_an_old_default_and_keeps_it
 
 
 def test_a_spec_with_more_seeds_goes_on_in_the_same_folder_and_archive(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, two_teachers: None
 ) -> None:
-    for module in (cross_check, report):
-        monkeypatch.setattr(module, "installed_teachers", lambda: ["side_press", "tip_vertical"])
     out, dest = tmp_path / "out", tmp_path / "archive"
     grid = {"grid": {"label_mode": ["adaptive"]}}
     write_sweep(out, parse_spec({**grid, "seeds": {"values": [0]}}), tmp_path / "spec.toml")

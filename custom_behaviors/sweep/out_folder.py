@@ -48,12 +48,10 @@ def check_out(out: Path, spec: SweepSpec, source: Path) -> list[str]:
             f"--out {out}: the folder is not empty and holds no {SWEEP_FILE}, so it is "
             "not a sweep; give an empty or new folder"
         )
-    held = read_sweep(out)["spec"]
-    changed = spec_differences(held, spec.to_dict())
-    if "seeds" in changed and seeds_added(held, spec.to_dict()):
-        changed = [section for section in changed if section != "seeds"] + ["seeds"]
+    held, given = read_sweep(out)["spec"], spec.to_dict()
+    changed = spec_differences(held, given)
     if not set(changed) <= {"base", "seeds"} or (
-        "seeds" in changed and not seeds_added(held, spec.to_dict())
+        "seeds" in changed and not seeds_added(held, given)
     ):
         raise UserError(
             f"--out {out} holds a sweep of a different spec (it differs in {', '.join(changed)}): "

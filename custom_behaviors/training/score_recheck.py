@@ -1,12 +1,12 @@
 """Which of a round's scores are surprising enough to ask about again.
 
 An imperfect teacher's occasional wild score (BPref's "mistake": a uniform draw on 0-10) is
-what traps a run in stage 1 (benchmarks/README.md, "Imperfect teachers"): the early episodes'
-true scores span about a point, so a mistaken 6 among them is the strongest signal in the
-buffer, and the s^beta priorities (beta = 3) draw it into nearly every batch. r_theta then
-learns which random episodes happened to be misjudged. Asking again is what a person would be
-asked ("you gave this one 6, the ones like it got 0-1: look again?"), and an imperfect teacher's
-second answer is a fresh draw, so a mistake rarely survives it.
+what traps a run in stage 1 (benchmarks/README.md, "Asking again about surprising scores"): the
+early episodes' true scores span about a point, so a mistaken 6 among them is the strongest
+signal in the buffer, and the s^beta priorities (beta = 3) draw it into nearly every batch.
+r_theta then learns which random episodes happened to be misjudged. Asking again is what a
+person would be asked ("you gave this one 6, the ones like it got 0-1: look again?"), and an
+imperfect teacher's second answer is a fresh draw, so a mistake rarely survives it.
 
 A score is surprising when it lies far from what the other scores lead one to expect of the
 episode: r_theta's predicted return mapped onto the scores by an isotonic fit over the other
