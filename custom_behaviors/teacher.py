@@ -64,6 +64,9 @@ class ScoringRound:
     # r_theta's return of a stored trajectory (states, actions); 0 before its first update.
     predicted_return: Callable[[np.ndarray, np.ndarray], float]
     switch_to_stage2: Callable[[], None]  # the schedule's slower stage, now and for good
+    # The episodes were answered before and are asked about once more (`--recheck-scores`):
+    # each answer, a repeat of the first included, is a revision; a skip keeps the first.
+    again: bool = False
 
 
 class Teacher(abc.ABC):
@@ -85,6 +88,9 @@ class Teacher(abc.ABC):
     # itself), sees a stored trajectory as a video, so a resumed run asks it again about episodes
     # a killed round left unanswered, and cannot judge an episode alone (eval leaves it out).
     interactive: ClassVar[bool] = False
+    # An interactive teacher can be asked again about episodes it answered (ScoringRound.again).
+    # A program always can: the default `score_round` scores each episode once more.
+    answers_again: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)

@@ -207,3 +207,76 @@ def test_a_person_teaches_through_the_page(tmp_path: Path) -> None:
     waits = RunDirectory(run_dir).metrics("page_round")  # the killed round 2 logged none
     assert [(row["round"], row["episodes"]) for row in waits][:2] == [(1, 5), (2, 3)]
     assert all(row["first_video_s"] is None or row["first_video_s"] >= 0 for row in waits)
+
+
+def _history(run_dir: Path, trajectory_id: int) -> list[float | None]:
+    with ScoringBuffer(run_dir / "scores.sqlite") as buffer:
+        return [event.score for event in buffer.history(trajectory_id)]
+
+
+def test_a_person_is_asked_again_about_a_surprising_score(tmp_path: Path) -> None:
+    """`--recheck-scores on`: a 10 among zeros comes back with its first answer shown; a changed
+    answer that disagrees with it comes back once more, and the last answer counts."""
+    run_dir = tmp_path / "run"
+    process = _train(
+        "--teacher", "human", "--run-dir", str(run_dir), "--recheck-scores", "on", *RUN
+    )
+    notes: list[str] = []
+    try:
+        with playwright.sync_playwright() as driver:
+            browser = driver.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+            page = browser.new_page()
+            page.goto(_page_url(run_dir, process))
+            page.wait_for_selector("text=Round 1: episode 1 of 5", timeout=120_000)
+            episode = _episode(page)
+            for _ in range(4):  # round 1: every episode 0
+                page.keyboard.press("0")
+                page.keyboard.press("Enter")
+                episode = _next(page, episode)
+            page.keyboard.press("0")
+            page.keyboard.press("Enter")
+            page.wait_for_selector("text=Round 2: episode 1 of 5", timeout=180_000)
+            surprise = _episode(page)
+            page.keyboard.press("t")
+            page.keyboard.press("Enter")  # 10 among zeros
+            episode = _next(page, surprise)
+            for k in range(4):
+                page.keyboard.press("0")
+                page.keyboard.press("Enter")
+                if k < 3:
+                    episode = _next(page, episode)
+            asked = 0
+            while process.poll() is None:  # whatever rounds asked again the loop opens
+                if not page.evaluate("!!currentEpisode() && state.round.again"):
+                    time.sleep(0.2)
+                    continue
+                key = (
+                    "(e => e && `${e.trajectory_id}:${e.earlier_answers.length}`)(currentEpisode())"
+                )
+                asking = page.evaluate(key)  # this ask of this episode
+                shown = int(asking.split(":")[0])
+                note = page.locator("#again-note").text_content()
+                if shown == surprise:
+                    notes.append(note)
+                    assert page.locator("#value").text_content() == ("10.0", "1.0")[asked]
+                    page.keyboard.press(("1", "2")[asked])  # changed, then decided
+                    asked += 1
+                answers = len(_history(run_dir, shown))
+                page.keyboard.press("Enter")  # any other surprise: kept as it was
+                deadline = time.monotonic() + 30
+                while len(_history(run_dir, shown)) == answers:  # stored, even a kept one
+                    assert time.monotonic() < deadline, "the answer was not stored"
+                    time.sleep(0.1)
+                page.wait_for_function(f"{key} !== {json.dumps(asking)}", timeout=30_000)
+            output = process.stdout.read() if process.stdout else ""
+            assert process.returncode == 0, output
+            browser.close()
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert notes[0].startswith("You gave this 10.0, far from what your other scores suggest")
+    assert notes[1].startswith("You gave this 10.0, then 1.0: once more, to decide")
+    assert _history(run_dir, surprise) == [10.0, 1.0, 2.0]
+    with ScoringBuffer(run_dir / "scores.sqlite") as buffer:
+        assert buffer.scored().scores[buffer.scored().ids.tolist().index(surprise)] == 2.0
+    assert "asked again:" in output and "were surprising" in output

@@ -197,3 +197,52 @@ def test_an_exposed_page_serves_only_with_the_token_it_prints(page) -> None:
             assert json.loads(reply.read())["round"]["number"] == 2
     finally:
         server.stop()
+
+
+def _asked_again(state: PageState, ids: list[int]) -> None:
+    """Round 4 asks again about ids[0] (scored 9) and ids[1] (scored 2), as the loop does."""
+    with ScoringBuffer(state.run_dir / "scores.sqlite") as buffer:
+        buffer.record_score(ids[0], 9.0, "human")
+        buffer.record_score(ids[1], 2.0, "human")
+    before = {ids[0]: 1, ids[1]: 1}
+    indices = {ids[0]: 10, ids[1]: 11}
+    state.open_round(
+        OpenRound(4, ids[:2], indices, {}, lambda: None, again=True, answers_before=before)
+    )
+
+
+def test_a_round_asked_again_shows_each_first_answer_and_stores_a_kept_one(page) -> None:
+    client, state, ids = page
+    _asked_again(state, ids)
+    shown = client.get("/api/state").json()["round"]
+    assert shown["again"] is True
+    assert [(e["earlier_answers"], e["answer"]) for e in shown["episodes"]] == [
+        ([{"score": 9.0}], None),
+        ([{"score": 2.0}], None),
+    ]
+    keep = {"round": 4, "trajectory_id": ids[0], "score": 9.0}
+    assert client.post("/api/score", json=keep).json() == {"stored": True}  # judged again
+    assert client.post("/api/score", json=keep).json()["stored"] is False  # a double click
+    changed = client.post("/api/score", json={**keep, "score": 1.0})
+    assert changed.status_code == 409 and "use Revise" in changed.json()["error"]
+    assert _events(state, ids[0]) == [9.0, 9.0] and not state.round_done().is_set()
+    passed = {"round": 4, "trajectory_id": ids[1], "skip": True}
+    assert client.post("/api/score", json=passed).json() == {"stored": True}
+    assert state.round_done().is_set()  # every episode looked at again: training goes on
+    assert _events(state, ids[1]) == [2.0]  # a pass keeps the first answer, storing nothing
+    assert client.post("/api/score", json=passed).json()["stored"] is False
+    late = client.post("/api/score", json={**passed, "skip": False, "score": 3.0})
+    assert late.status_code == 409 and "use Revise" in late.json()["error"]
+    shown = client.get("/api/state").json()["round"]
+    assert [e["answer"] for e in shown["episodes"]] == [{"score": 9.0}, {"score": 2.0}]
+
+
+def test_a_round_asked_again_takes_a_revision_from_the_list(page) -> None:
+    client, state, ids = page
+    _asked_again(state, ids)
+    assert client.post("/api/revise", json={"trajectory_id": ids[0], "score": 1.5}).json()["stored"]
+    assert not state.round_done().is_set()
+    changed = {"round": 4, "trajectory_id": ids[1], "score": 0.5}
+    assert client.post("/api/score", json=changed).json() == {"stored": True}
+    assert state.round_done().is_set()
+    assert _events(state, ids[0]) == [9.0, 1.5] and _events(state, ids[1]) == [2.0, 0.5]

@@ -12,7 +12,7 @@ from custom_behaviors.cli import main
 from custom_behaviors.errors import UserError
 from custom_behaviors.reward_learning.reward_model import RewardModel
 from custom_behaviors.reward_learning.scoring_buffer import ScoringBuffer
-from custom_behaviors.teacher import Teacher
+from custom_behaviors.teacher import ScoringRound, Teacher
 from custom_behaviors.training.config import TrainConfig
 from custom_behaviors.training.feedback_loop import FeedbackLoop
 from custom_behaviors.training.rewards import LearnedReward
@@ -127,12 +127,27 @@ def test_no_budget_left_means_no_recheck(tmp_path: Path) -> None:
     assert second["rechecked"] == 0 and 9.0 in second["scores"] and loop.scores_used == 10
 
 
-def test_an_interactive_teacher_is_not_asked_again(tmp_path: Path) -> None:
+def test_an_interactive_teacher_is_asked_again_only_where_it_says_it_can(tmp_path: Path) -> None:
     teacher = FirstGuessWrong(wrong={7})
     teacher.interactive = True  # a plugin page of its own: it answers through score_round
     loop = _loop(tmp_path / "scores.sqlite", teacher)
     _, second = _rounds(loop, 20)
     assert second["rechecked"] == 0 and 9.0 in second["scores"] and teacher.asks == 10
+
+    class PageOfItsOwn(FirstGuessWrong):
+        interactive = True
+        answers_again = True  # as the scoring page does (`--teacher human`)
+
+        def score_round(self, scoring: ScoringRound) -> None:
+            self.rounds.append(scoring.again)
+            super().score_round(scoring)
+
+    teacher = PageOfItsOwn(wrong={7})
+    teacher.rounds = []
+    loop = _loop(tmp_path / "again.sqlite", teacher)
+    _, second = _rounds(loop, 20)
+    assert second["rechecked"] == 1 and 9.0 not in second["scores"]
+    assert teacher.rounds == [False, False, True, True]  # asked again, then a decider
 
 
 def test_off_asks_each_episode_once(tmp_path: Path) -> None:
@@ -167,8 +182,8 @@ def test_auto_is_off_for_a_person_preferences_and_a_reward_not_learned() -> None
 def test_on_is_refused_where_nothing_can_be_asked_again() -> None:
     with pytest.raises(UserError, match="--recheck-scores on.*preferences"):
         TrainConfig(feedback="preferences", recheck_scores="on")
-    with pytest.raises(UserError, match="--recheck-scores on.*'human'"):
-        TrainConfig(teacher="human", recheck_scores="on")
+    # A person is asked again on the scoring page when they ask for it.
+    assert TrainConfig(teacher="human", recheck_scores="on").recheck_scores == "on"
 
 
 def test_a_run_written_before_rechecks_resumes_without_them() -> None:

@@ -62,6 +62,11 @@ class OpenRound:
     references: dict[int, list[Reference]]
     switch_to_stage2: Callable[[], None]
     done: threading.Event = field(default_factory=threading.Event)
+    # A round asked again (`--recheck-scores`): its episodes were answered before, and each
+    # counts as answered here once it has more answers than `answers_before` or was passed.
+    again: bool = False
+    answers_before: dict[int, int] = field(default_factory=dict)
+    passed: set[int] = field(default_factory=set)  # skipped when asked again: the first stands
 
 
 def _answer_json(score: float | None) -> dict[str, Any]:
@@ -110,7 +115,7 @@ class PageState:
         return (bool(events), events[-1].score if events else None)
 
     def submit(self, body: dict[str, Any]) -> dict[str, Any]:
-        """The first answer about an episode of the open round; idempotent."""
+        """The open round's answer about one of its episodes; idempotent."""
         answer = parse_answer(body)
         trajectory_id, number = parse_id(body, "trajectory_id"), parse_id(body, "round")
         with self._lock:
@@ -124,18 +129,37 @@ class PageState:
             if self._known(trajectory_id):
                 raise PageError(409, f"episode {trajectory_id} is not in round {number}; revise it")
             raise PageError(404, f"no episode with id {trajectory_id} in this run")
-        answered, current = self._current(trajectory_id)
-        if answered:
-            if current == answer:
+        if self._answered_in(scoring, trajectory_id):
+            current = self._current(trajectory_id)[1]
+            repeat = answer is None if trajectory_id in scoring.passed else current == answer
+            if repeat:
                 return {"stored": False, "message": "already stored"}
             raise PageError(
                 409, f"episode {trajectory_id} is already answered ({current}); use Revise"
             )
-        self.db.record_score(trajectory_id, answer, self.teacher)  # (so the round was open)
+        if not scoring.again:
+            self.db.record_score(trajectory_id, answer, self.teacher)  # (so the round was open)
+        elif answer is None:
+            scoring.passed.add(trajectory_id)  # passing is not a new judgement
+        else:
+            # A repeat of the first answer is stored too: it is a judgement made again.
+            self.db.revise_score(trajectory_id, answer, self.teacher)
         self.last_answered = trajectory_id
-        if all(self._current(t)[0] for t in scoring.trajectory_ids):
-            scoring.done.set()  # training goes on
+        self._close_if_answered(scoring)
         return {"stored": True}
+
+    def _close_if_answered(self, scoring: OpenRound | None) -> None:
+        if scoring is None:
+            return
+        if all(self._answered_in(scoring, t) for t in scoring.trajectory_ids):
+            scoring.done.set()  # training goes on
+
+    def _answered_in(self, scoring: OpenRound, trajectory_id: int) -> bool:
+        """Whether the open round has its answer about the episode."""
+        if not scoring.again:
+            return self._current(trajectory_id)[0]
+        before = scoring.answers_before.get(trajectory_id, 0)
+        return trajectory_id in scoring.passed or len(self.db.history(trajectory_id)) > before
 
     def revise(self, body: dict[str, Any]) -> dict[str, Any]:
         """A new answer about an episode answered before; every revision stays in history."""
@@ -150,6 +174,9 @@ class PageState:
             return {"stored": False, "message": "already stored"}
         self.db.revise_score(trajectory_id, answer, self.teacher)
         self.last_answered = trajectory_id
+        with self._lock:
+            scoring = self._round
+        self._close_if_answered(scoring)  # a round asked again takes a revision from the list
         return {"stored": True}
 
     def switch_stage(self) -> dict[str, Any]:
@@ -160,6 +187,10 @@ class PageState:
         scoring.switch_to_stage2()
         self.stage = 2
         return {"stage": 2}
+
+    def _answers_before(self, scoring: OpenRound, trajectory_id: int) -> list[float | None]:
+        events = self.db.history(trajectory_id)[: scoring.answers_before.get(trajectory_id, 0)]
+        return [event.score for event in events]
 
     def _video(self, name: str) -> str | None:
         return f"/videos/{name}.mp4" if self.renderer.ready(name) else None
@@ -179,13 +210,20 @@ class PageState:
             shown = {
                 "number": scoring.number,
                 "waiting": not scoring.done.is_set(),
+                "again": scoring.again,
                 "episodes": [
                     {
                         "trajectory_id": t,
                         "episode_index": scoring.episode_index[t],
                         "video": self._video(f"traj_{t}"),
                         "render_error": self.renderer.error(f"traj_{t}"),
-                        "answer": _answer_json(answers[t][1]) if answers[t][0] else None,
+                        "answer": (
+                            _answer_json(answers[t][1]) if self._answered_in(scoring, t) else None
+                        ),
+                        # Asked again: its answers when the round opened, oldest first.
+                        "earlier_answers": [
+                            _answer_json(score) for score in self._answers_before(scoring, t)
+                        ],
                         "references": [
                             {**vars(r), "video": self._video(f"traj_{r.trajectory_id}")}
                             for r in scoring.references.get(t, [])

@@ -49,6 +49,7 @@ class HumanTeacher(Teacher):
     name = "human"
     description = "you: score episodes 0-10 on a local web page, each beside 4 scored references"
     interactive = True
+    answers_again = True  # the page shows a round asked again with each episode's first answer
 
     def __init__(self) -> None:
         self._page: PageState | None = None
@@ -155,13 +156,19 @@ class HumanTeacher(Teacher):
                 episode_index={e.trajectory_id: e.episode_index for e in scoring.episodes},
                 references={e.trajectory_id: r for e, r in zip(scoring.episodes, references)},
                 switch_to_stage2=scoring.switch_to_stage2,
+                again=scoring.again,
+                answers_before={
+                    e.trajectory_id: len(self._db.history(e.trajectory_id))
+                    for e in scoring.episodes
+                },
             )
         )
         done = page.round_done()
-        if all(self._db.history(e.trajectory_id) for e in scoring.episodes):
+        if not scoring.again and all(self._db.history(e.trajectory_id) for e in scoring.episodes):
             done.set()  # answered before a restart, between storing and asking
+        what = "to look at again (their scores surprised)" if scoring.again else "to score"
         _say(
-            f"scoring round {scoring.number}: {len(scoring.episodes)} episodes to score at "
+            f"scoring round {scoring.number}: {len(scoring.episodes)} episodes {what} at "
             f"{self._server.url} - training waits"
         )
         while not done.wait(timeout=0.5):  # short waits, so Ctrl-C lands

@@ -215,7 +215,8 @@ class TrainConfig:
         "auto",
         "scores: ask the teacher again about a score far from what the other scores expect "
         "of the episode, and a third time if the answers disagree; the last answer counts "
-        "(auto: on for a program whose --teacher-noise makes mistakes, mistake:E)",
+        "(auto: on for a program whose --teacher-noise makes mistakes, mistake:E; off for a "
+        "person, whom on asks again on the scoring page)",
         RECHECKS,
     )
     gamma: float = _setting(0.99, "discount")

@@ -158,8 +158,9 @@ class FeedbackLoop:
         episodes = [*self.interrupted_round(), *(self._store(*pool[int(p)]) for p in picks)]
         self._interrupted = []
         answers = self.ask(episodes)
-        # An interactive teacher answers through its own page, which cannot ask again yet.
-        recheck = self.config.recheck_scores == "on" and not self.teacher.interactive
+        # An interactive plugin answers through a page of its own, which may not ask again.
+        can_answer_again = self.teacher.answers_again or not self.teacher.interactive
+        recheck = self.config.recheck_scores == "on" and can_answer_again
         rechecked = self.recheck(episodes, answers) if recheck else 0
         if rechecked:
             answers = self._current_answers(episodes)
@@ -268,6 +269,7 @@ class FeedbackLoop:
             answer=self._commit_revision if again else self._commit_answer,
             predicted_return=self._predicted_return,
             switch_to_stage2=self.schedule.switch_to_stage2,
+            again=again,
         )
         try:
             self.teacher.score_round(scoring)
@@ -311,9 +313,12 @@ class FeedbackLoop:
             for episode, answer in zip(episodes, answers, strict=True)
         ]
         flags = surprising(judged, scored.ids, scored.scores, predicted, self.learned.trained)
-        # A script needs the episode's record to score it again (a resumed round has none).
+        # A script needs the episode's record to score it again (a resumed round has none); a
+        # person sees the stored states as a video.
         pending = [
-            e for e, flag in zip(episodes, flags, strict=True) if flag and e.record is not None
+            e
+            for e, flag in zip(episodes, flags, strict=True)
+            if flag and (e.record is not None or self.teacher.interactive)
         ]
         asked = 0
         for _ in range(MAX_ASKS - 1):

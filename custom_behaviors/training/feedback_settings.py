@@ -170,8 +170,3 @@ def _resolve_recheck(config: TrainConfig) -> None:
             f"--recheck-scores on asks again about scores; this run's feedback is "
             f"{config.feedback} with --reward {config.reward}: leave it at auto or off"
         )
-    elif config.recheck_scores == "on" and config.teacher in PERSON_TEACHERS:
-        raise UserError(
-            f"--recheck-scores on: the scoring page cannot ask teacher {config.teacher!r} about "
-            "an episode again yet; leave it at auto or off"
-        )

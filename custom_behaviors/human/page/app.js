@@ -7,6 +7,7 @@ const $ = (id) => document.getElementById(id);
 let state = null;
 let reviseTarget = null; // trajectory id reopened by Undo: the next answer revises it
 let busy = false; // one request at a time: a double click sends once
+let shownId = null; // the episode drawn last: one asked again starts the slider at its first answer
 
 // Scripted examples scored before training (--example-episodes) are stored as episodes -1, -2...
 function episodeName(index) {
@@ -67,7 +68,7 @@ function drawRound() {
     const n = round ? round.episodes.indexOf(episode) + 1 : 0;
     $("round-title").textContent = reviseTarget !== null
       ? `Revising ${episodeName(episode.episode_index)}`
-      : `Round ${round.number}: episode ${n} of ${round.episodes.length}`;
+      : `Round ${round.number}${round.again ? ", asked again" : ""}: episode ${n} of ${round.episodes.length}`;
     caption.textContent = episodeName(episode.episode_index) +
       (episode.video ? "" : episode.render_error ? ` (video failed: ${episode.render_error})` : " (video rendering...)");
     caption.dataset.trajectoryId = episode.trajectory_id;
@@ -77,6 +78,21 @@ function drawRound() {
       : "No round is waiting: training runs. Revise any score below.";
     caption.textContent = "";
     delete caption.dataset.trajectoryId;
+  }
+  // Asked again (--recheck-scores): the first answer lay far from the person's other scores, or
+  // (a third time) the first two disagreed.
+  const earlier = episode && reviseTarget === null && round && round.again ? episode.earlier_answers : [];
+  const given = earlier.map(answerText).join(", then ");
+  $("again-note").textContent = !earlier.length ? ""
+    : (earlier.length === 1
+      ? `You gave this ${given}, far from what your other scores suggest for it. `
+      : `You gave this ${given}: once more, to decide. `) +
+      "Look again: Enter keeps the slider's score (it starts at your last), S leaves it as it is.";
+  const shown = episode ? `${episode.trajectory_id}:${earlier.length}` : null; // each ask anew
+  const last = earlier[earlier.length - 1];
+  if (shown !== shownId) {
+    shownId = shown;
+    if (last && !last.skip) setScore(last.score);
   }
   setVideo($("current-video"), episode && episode.video);
   const refs = $("refs");
