@@ -279,4 +279,4 @@ def test_a_person_is_asked_again_about_a_surprising_score(tmp_path: Path) -> Non
     assert _history(run_dir, surprise) == [10.0, 1.0, 2.0]
     with ScoringBuffer(run_dir / "scores.sqlite") as buffer:
         assert buffer.scored().scores[buffer.scored().ids.tolist().index(surprise)] == 2.0
-    assert "asked again:" in output and "were surprising" in output
+    assert "asked again or revised: 1 of the 10 episodes scored" in output

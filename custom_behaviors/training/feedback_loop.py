@@ -294,10 +294,14 @@ class FeedbackLoop:
         if score is not None:
             self.buffer.revise_score(episode.trajectory_id, score, self.teacher.name)
 
-    def recheck_summary(self) -> dict[str, int]:
-        """For the run's summary: episodes scored, and how many of them were asked again."""
+    def recheck_summary(self) -> dict[str, Any]:
+        """For the run's summary: episodes scored, and how many of them were asked again (for a
+        person, also those they revised of their own accord: the buffer keeps no reason)."""
         scored, again = self.buffer.num_scored_more_than_once()
-        return {"episodes_scored": scored, "asked_again": again}
+        summary: dict[str, Any] = {"episodes_scored": scored, "asked_again": again}
+        if self.teacher.interactive:
+            summary["revisions_counted"] = True
+        return summary
 
     def recheck(self, episodes: list[RoundEpisode], answers: list[float | None]) -> int:
         """Ask again about the round's surprising answers (`training.score_recheck`), and once

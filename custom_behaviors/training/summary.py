@@ -86,6 +86,12 @@ def recheck_line(summary: dict[str, Any]) -> str | None:
     """How many episodes the run asked the teacher about again (None: rechecks were off)."""
     if "asked_again" not in summary:
         return None
+    if summary.get("revisions_counted"):  # a person's own revisions are not told apart
+        return (
+            f"asked again or revised: {summary['asked_again']} of the "
+            f"{summary['episodes_scored']} episodes scored (--recheck-scores); "
+            f"{summary['scores_used']} scores in all"
+        )
     return (
         f"asked again: {summary['asked_again']} of the {summary['episodes_scored']} episodes "
         f"scored were surprising (--recheck-scores); {summary['scores_used']} scores in all"
