@@ -258,6 +258,8 @@ def test_a_person_is_asked_again_about_a_surprising_score(tmp_path: Path) -> Non
                 note = page.locator("#again-note").text_content()
                 if shown == surprise:
                     notes.append(note)
+                    refs = page.evaluate("currentEpisode().references.map(r => r.trajectory_id)")
+                    assert refs and surprise not in refs  # never its own reference
                     assert page.locator("#value").text_content() == ("10.0", "1.0")[asked]
                     page.keyboard.press(("1", "2")[asked])  # changed, then decided
                     asked += 1

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from custom_behaviors.errors import UserError
-from custom_behaviors.human.references import choose_references, fingertip_path
+from custom_behaviors.human.references import choose_references, fingertip_path, references_for
 from custom_behaviors.human.teacher import has_display
+from custom_behaviors.reward_learning.scoring_records import ScoredSet
 
 LABELS = ("button_x", "button_y", "button_z", "x", "button_from_fingertip_x",
           "button_from_fingertip_y", "button_from_fingertip_z")  # fmt: skip
@@ -42,6 +43,26 @@ def test_two_nearest_by_path_then_two_other_nearest_by_learned_return() -> None:
     assert chosen[0].distance < chosen[1].distance and chosen[2].distance == 0.5
     assert choose_references(_line(0.0), 0.0, [7], paths[:1], [1.0], [5.0])[0].kind == "path"
     assert choose_references(_line(0.0), 0.0, [], [], [], []) == []
+
+
+def _states(start: float) -> np.ndarray:
+    """Observations whose fingertip path is `_line(start)` (button at the origin)."""
+    path = _line(start)
+    return np.column_stack([np.zeros((len(path), 3)), np.zeros(len(path)), -path])
+
+
+def test_an_episode_asked_again_is_never_its_own_reference() -> None:
+    states = [_states(start) for start in (0.0, 0.01, 0.3, 0.5, 0.6)]
+    actions = [np.zeros((20, 4))] * 5
+    scored = ScoredSet(np.arange(1, 6), states, actions, np.array([9.0, 8, 2, 3, 7]), ["t"] * 5)
+
+    def flat(states: np.ndarray, actions: np.ndarray) -> float:
+        return 0.0  # every learned return alike, so the path alone decides
+
+    (again,) = references_for([(1, states[0], actions[0])], scored, LABELS, flat)
+    assert 1 not in [r.trajectory_id for r in again] and again[0].trajectory_id == 2
+    (new,) = references_for([(9, states[0], actions[0])], scored, LABELS, flat)
+    assert new[0].trajectory_id == 1 and new[0].distance == 0.0  # a new episode, the same path
 
 
 def test_a_browser_opens_only_with_a_display_and_never_under_ci(

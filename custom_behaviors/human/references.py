@@ -72,25 +72,29 @@ def choose_references(
 
 
 def references_for(
-    episodes: Sequence[tuple[np.ndarray, np.ndarray]],
+    episodes: Sequence[tuple[int, np.ndarray, np.ndarray]],
     scored: ScoredSet,
     labels: Sequence[str],
     predicted_return: Callable[[np.ndarray, np.ndarray], float],
 ) -> list[list[Reference]]:
-    """References for each (states, actions) of a round, among `scored` (the buffer's
-    `scored()`: every trajectory whose current answer is a score)."""
+    """References for each (trajectory id, states, actions) of a round, among `scored` (the
+    buffer's `scored()`: every trajectory whose current answer is a score) but the episode
+    itself, which a round asked again (`--recheck-scores`) finds scored."""
     ids = [int(i) for i in scored.ids]
     paths = [fingertip_path(states, labels) for states in scored.states]
     returns = [predicted_return(s, a) for s, a in zip(scored.states, scored.actions)]
     scores = [float(score) for score in scored.scores]
-    return [
-        choose_references(
-            fingertip_path(states, labels),
-            predicted_return(states, actions),
-            ids,
-            paths,
-            returns,
-            scores,
+    references = []
+    for own, states, actions in episodes:
+        others = [k for k, i in enumerate(ids) if i != own]
+        references.append(
+            choose_references(
+                fingertip_path(states, labels),
+                predicted_return(states, actions),
+                [ids[k] for k in others],
+                [paths[k] for k in others],
+                [returns[k] for k in others],
+                [scores[k] for k in others],
+            )
         )
-        for states, actions in episodes
-    ]
+    return references

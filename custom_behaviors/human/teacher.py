@@ -140,7 +140,7 @@ class HumanTeacher(Teacher):
             page.renderer.submit(name, episode.states, rendered)
         scored = self._db.scored()
         references = references_for(
-            [(e.states, e.actions) for e in scoring.episodes],
+            [(e.trajectory_id, e.states, e.actions) for e in scoring.episodes],
             scored,
             self._labels,
             scoring.predicted_return,
