@@ -279,6 +279,8 @@ def test_a_person_is_asked_again_about_a_surprising_score(tmp_path: Path) -> Non
     assert notes[0].startswith("You gave this 10.0, far from what your other scores suggest")
     assert notes[1].startswith("You gave this 10.0, then 1.0: once more, to decide")
     assert _history(run_dir, surprise) == [10.0, 1.0, 2.0]
+    waits = RunDirectory(run_dir).metrics("page_round")
+    assert [w["again"] for w in waits][:2] == [False, False] and waits[2]["again"]
     with ScoringBuffer(run_dir / "scores.sqlite") as buffer:
         assert buffer.scored().scores[buffer.scored().ids.tolist().index(surprise)] == 2.0
     assert "asked again or revised: 1 of the 10 episodes scored" in output

@@ -86,7 +86,7 @@ class PageState:
         self.stage = 1
         self.last_answered: int | None = None
         self.eval_videos: list[str] = []
-        self.render_waits: list[dict[str, float]] = []  # per round: first and last video, s
+        self.render_waits: list[dict[str, float | bool | None]] = []  # per round: videos, s
 
     # The training thread
 

@@ -122,6 +122,7 @@ class HumanTeacher(Teacher):
         # video and to its last, filled in as the workers finish (shown live on the page).
         wait: dict[str, float | int | None] = {
             "round": scoring.number,
+            "again": scoring.again,  # a round asked again shares its number with the first ask
             "episodes": len(names),
             "first_video_s": None,
             "all_videos_s": None,
@@ -166,9 +167,12 @@ class HumanTeacher(Teacher):
         done = page.round_done()
         if not scoring.again and all(self._db.history(e.trajectory_id) for e in scoring.episodes):
             done.set()  # answered before a restart, between storing and asking
-        what = "to look at again (their scores surprised)" if scoring.again else "to score"
+        one = len(scoring.episodes) == 1
+        surprised = "its score surprised" if one else "their scores surprised"
+        what = f"to look at again ({surprised})" if scoring.again else "to score"
         _say(
-            f"scoring round {scoring.number}: {len(scoring.episodes)} episodes {what} at "
+            f"scoring round {scoring.number}: {len(scoring.episodes)} "
+            f"episode{'' if one else 's'} {what} at "
             f"{self._server.url} - training waits"
         )
         while not done.wait(timeout=0.5):  # short waits, so Ctrl-C lands

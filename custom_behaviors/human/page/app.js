@@ -136,7 +136,7 @@ function drawProgress() {
   $("evals").tBodies[0].replaceChildren(...rows);
   drawCurve(p.evaluations);
   const waits = state.render_waits.map((w) =>
-    `round ${w.round}: first video after ${w.first_video_s ?? "-"} s, all after ${w.all_videos_s ?? "-"} s`);
+    `round ${w.round}${w.again ? " asked again" : ""}: first video after ${w.first_video_s ?? "-"} s, all after ${w.all_videos_s ?? "-"} s`);
   $("render-wait").textContent = waits.length ? `Rendering waits: ${waits.join("; ")}` : "";
 }
 
