@@ -20,7 +20,7 @@ import tomllib
 
 from custom_behaviors.cli import main
 from custom_behaviors.errors import UserError
-from custom_behaviors.sweep import cross_check, report, runner
+from custom_behaviors.sweep import commands, cross_check, report, runner
 from custom_behaviors.sweep.archive import archive_sweep
 from custom_behaviors.sweep.out_folder import SWEEP_FILE, check_out, read_sweep, write_sweep
 from custom_behaviors.sweep.spec import load_spec, parse_spec
@@ -131,6 +131,36 @@ def test_trials_run_seed_by_seed_so_a_cut_short_sweep_compares_settings_at_equal
         "label_mode=adaptive-seed1",
         "label_mode=hard-seed1",
     ]
+
+
+def test_only_runs_the_trials_it_names_in_the_specs_order(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    text = TINY_BASE + '[grid]\nlabel_mode = ["adaptive", "hard"]\n[seeds]\nvalues = [3, 1]\n'
+    spec, out = write_spec(tmp_path, text), tmp_path / "out"
+    ran: list[list[str]] = []
+    monkeypatch.setattr(runner, "require_ray", lambda: None)
+    monkeypatch.setattr(
+        runner, "run_sweep", lambda trials, *_: ran.append([t.name for t in trials])
+    )
+    monkeypatch.setattr(commands, "_print_report", lambda *_: None)
+    only = ["--only", "label_mode=hard-*", "--only", "*-seed3"]
+    assert main(["sweep", str(spec), "--out", str(out), *only]) == 0
+    assert ran == [["label_mode=adaptive-seed3", "label_mode=hard-seed3", "label_mode=hard-seed1"]]
+    assert "--only picks 3 of the spec's 4 trials" in capsys.readouterr().out
+    assert len(read_sweep(out)["trials"]) == 4  # the folder holds the whole spec
+
+
+def test_an_only_pattern_matching_no_trial_is_refused_with_nothing_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], no_ray_start: None
+) -> None:
+    out = tmp_path / "out"
+    command = ["sweep", str(write_spec(tmp_path, GOOD)), "--out", str(out)]
+    assert main([*command, "--only", "label_mode=*", "--only", "*-seed9"]) == 2
+    err = capsys.readouterr().err
+    assert "--only '*-seed9' matches none of the spec's 2 trials" in err
+    assert "e.g. label_mode=adaptive-seed0, label_mode=hard-seed0" in err
+    assert not out.exists()
 
 
 CALM = (

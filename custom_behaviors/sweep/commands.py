@@ -42,6 +42,16 @@ def add_sweep_commands(subparsers: Any) -> None:
     sweep.add_argument(
         "--out", type=Path, metavar="DIR", help="the sweep's folder (default: sweeps/SPEC-NAME)"
     )
+    sweep.add_argument(
+        "--only",
+        action="append",
+        default=[],
+        metavar="PATTERN",
+        help="run only the trials whose names (as under OUT/trials/) match this shell-style "
+        "pattern, e.g. '*-seed2' or 'teacher=tip_vertical,*' (repeatable); the report covers "
+        "every trial in OUT. Two sweeps of one spec and --out with disjoint --only run side by "
+        "side, each in its own order",
+    )
     _add_report_options(sweep)
     sweep.set_defaults(handler=_sweep)
 
@@ -117,10 +127,11 @@ def _check_counts(args: argparse.Namespace) -> None:
 def _sweep(args: argparse.Namespace) -> int:
     from custom_behaviors.sweep.out_folder import check_out, write_sweep
     from custom_behaviors.sweep.runner import check_address, require_ray, run_sweep
-    from custom_behaviors.sweep.spec import load_spec
+    from custom_behaviors.sweep.spec import load_spec, pick_trials
 
     _check_counts(args)
     spec = load_spec(args.spec)  # everything is checked before Ray starts or OUT is made
+    trials = pick_trials(spec.trials(), args.only)
     out = args.out if args.out is not None else Path("sweeps") / args.spec.stem
     changed = check_out(out, spec, args.spec)
     require_ray()
@@ -135,8 +146,10 @@ def _sweep(args: argparse.Namespace) -> int:
             f"sweep: {args.spec} adds seeds to those {out} was started with; the trials run "
             "so far are kept, and the new seeds' trials run"
         )
+    if args.only:
+        print(f"sweep: --only picks {len(trials)} of the spec's {len(spec.trials())} trials")
     write_sweep(out, spec, args.spec)
-    failed = run_sweep(spec.trials(), out, args.address, args.max_concurrent, args.cross_episodes)
+    failed = run_sweep(trials, out, args.address, args.max_concurrent, args.cross_episodes)
     _print_report(out, args.cross_episodes, args.target, args.at_feedback)
     return 1 if failed else 0
 

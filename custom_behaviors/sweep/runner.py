@@ -188,7 +188,8 @@ def run_sweep(
                 trial_dirname_creator=lambda trial: trial.config["trial"]["name"],
             ),
             run_config=tune.RunConfig(
-                name=time.strftime("sweep-%Y%m%d-%H%M%S"),
+                # The pid too: two sweeps of one OUT (disjoint --only) may start in one second.
+                name=time.strftime("sweep-%Y%m%d-%H%M%S-") + str(os.getpid()),
                 storage_path=str((out / TUNE_FOLDER).resolve()),
                 verbose=0,
                 callbacks=[_progress_callback(len(trials), done, out)],

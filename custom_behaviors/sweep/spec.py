@@ -20,6 +20,7 @@ name and class only, so they do not depend on where the checkout lives.
 from __future__ import annotations
 
 import difflib
+import fnmatch
 import itertools
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -76,6 +77,23 @@ class SweepSpec:
                 settings = {"threads": DEFAULT_THREADS, **self.base, **point, "seed": seed}
                 trials.append(Trial(f"{setting}-seed{seed}", setting, seed, settings))
         return trials
+
+
+def pick_trials(trials: list[Trial], patterns: list[str]) -> list[Trial]:
+    """The trials whose names match any of the shell-style `patterns` (`--only`), in the spec's
+    order; all of them for none. A pattern that matches no trial is refused: it is a typo, and
+    running the others would look like having run it."""
+    if not patterns:
+        return trials
+    for pattern in patterns:
+        if not any(fnmatch.fnmatchcase(trial.name, pattern) for trial in trials):
+            examples = ", ".join(trial.name for trial in trials[:3])
+            raise UserError(
+                f"--only {pattern!r} matches none of the spec's {len(trials)} trials (named as "
+                f"under OUT/trials/, e.g. {examples}); expected a shell-style pattern such as "
+                "'*-seed2' or 'teacher=tip_vertical,*'"
+            )
+    return [t for t in trials if any(fnmatch.fnmatchcase(t.name, p) for p in patterns)]
 
 
 def setting_name(point: dict[str, Any]) -> str:

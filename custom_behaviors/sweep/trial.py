@@ -11,6 +11,7 @@ moved aside, not deleted.
 
 from __future__ import annotations
 
+import fnmatch
 import os
 import shutil
 from pathlib import Path
@@ -86,7 +87,7 @@ def open_trainer(path: Path, config: TrainConfig) -> Any:
         path.rename(set_aside_path(path))
     if path.is_dir():
         leftovers = [entry.name for entry in path.iterdir()]
-        if set(leftovers) - {"config.partial"}:
+        if [name for name in leftovers if not fnmatch.fnmatchcase(name, "config.*partial")]:
             raise UserError(
                 f"{path} holds {sorted(leftovers)} but no {layout.CONFIG}: not a run "
                 "directory this sweep made; move it away and start the sweep again"

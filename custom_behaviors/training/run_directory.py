@@ -155,7 +155,8 @@ class RunDirectory:
 
 
 def _write_json_atomically(path: Path, values: dict[str, Any]) -> None:
-    partial = path.with_suffix(".partial")
+    # Named by the process: two sweeps of one OUT (`--only`) write its sweep.json alike.
+    partial = path.with_suffix(f".{os.getpid()}.partial")
     partial.write_text(json.dumps(values, indent=2) + "\n")
     os.replace(partial, path)
 
