@@ -157,7 +157,9 @@ def run_sweep(
     pending = [trial for trial in trials if not is_finished(trial_path(out, trial.name))]
     done = len(trials) - len(pending)
     print(
-        f"sweep: {len(trials)} trials, {done} already finished, {len(pending)} to run", flush=True
+        f"sweep: {len(trials)} trial{'' if len(trials) == 1 else 's'}, {done} already finished, "
+        f"{len(pending)} to run",
+        flush=True,
     )
     if not pending:
         return []
