@@ -43,6 +43,7 @@ def _train(args: argparse.Namespace) -> int:
     from custom_behaviors.training.preflight import check_plugins
     from custom_behaviors.training.run_directory import RunDirectory
     from custom_behaviors.training.summary import (
+        best_line,
         recheck_line,
         reference_line,
         stop_line,
@@ -113,7 +114,12 @@ def _train(args: argparse.Namespace) -> int:
         ) from None
     print(summary_table([summary]))
     print(stop_line(summary, trainer.config))
-    for line in (reference_line(summary), recheck_line(summary)):
+    lines = (
+        best_line(summary, trainer.run.path),
+        reference_line(summary),
+        recheck_line(summary),
+    )
+    for line in lines:
         if line is not None:
             print(line)
     return 0
@@ -122,7 +128,7 @@ def _train(args: argparse.Namespace) -> int:
 def _eval(args: argparse.Namespace) -> int:
     from custom_behaviors.training.cross_evaluation import evaluate_runs
 
-    print(evaluate_runs(args.runs, args.teacher or None, args.episodes))
+    print(evaluate_runs(args.runs, args.teacher or None, args.episodes, args.model))
     return 0
 
 
@@ -184,6 +190,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument(
         "--episodes", type=int, default=20, help="evaluation episodes per run (default: 20)"
+    )
+    evaluate.add_argument(
+        "--model",
+        choices=("final", "best"),
+        default="final",
+        help="which policy of each run: the final one (default), or the best one its "
+        "evaluations found, kept in RUN/best/",
     )
     evaluate.set_defaults(handler=_eval)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import sqlite3
 import subprocess
@@ -106,6 +107,11 @@ def test_train_writes_a_complete_run_directory(
     assert {"learned_return", "success", "env_steps"} <= set(episodes[0])
     evals = run.metrics("eval")
     assert [e["env_steps"] for e in evals] == [600, 1200]
+    # RUN/best/ holds the evaluation that ranked first (style success, then teacher score).
+    first = max(evals, key=lambda e: (e["style_success"], e["teacher_score"]))
+    kept = json.loads((run_dir / "best" / "evaluation.json").read_text())
+    assert kept == {key: first[key] for key in first if key not in ("kind", "time")}
+    assert (run_dir / "best" / "model.zip").is_file()
     assert {"success", "style_success", "teacher_score", "scores_used"} <= set(evals[-1])
     # The reference ranking comes once r_theta is trained (the round at 1000), not before.
     assert "reference_fidelity" not in evals[0]
@@ -307,6 +313,13 @@ def test_eval_prints_the_cross_teacher_matrix(
     matrix = out.split("cross-teacher matrix")[1].splitlines()
     assert any(line.startswith("side_press (side_press)") for line in matrix)
     assert any(line.startswith("tip_vertical (tip_vertical)") for line in matrix)
+    # The best evaluated policy, kept in RUN/best/, is judged the same way.
+    best = ["eval", str(tmp_path / "side_press"), "--model", "best", "--episodes", "1"]
+    assert main(best) == 0
+    assert "side_press [best] (side_press)" in capsys.readouterr().out
+    shutil.rmtree(tmp_path / "side_press" / "best")  # as a run from before RUN/best/
+    assert main(best) == 2
+    assert "keeps no best policy (best/)" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

@@ -5,6 +5,7 @@ RUN/metrics.jsonl         one JSON object a line, each with a "kind"
 RUN/scores.sqlite         the scoring buffer, every score committed as given
 RUN/checkpoint/           agent, replay buffer, reward model and loop state (resume point)
 RUN/model.zip, RUN/reward_model.pt   the final agent and reward model
+RUN/best/                 the agent and reward model of the best evaluation, and that evaluation
 RUN/recordings/           rerun recordings of evaluation episodes
 """
 
@@ -22,7 +23,7 @@ from custom_behaviors.training.checkpoint import STATE_FILE, read_state
 from custom_behaviors.training.config import TrainConfig
 
 CONFIG, METRICS, SCORES = "config.json", "metrics.jsonl", "scores.sqlite"
-CHECKPOINT = "checkpoint"
+CHECKPOINT, BEST = "checkpoint", "best"
 FINAL_MODEL, FINAL_REWARD_MODEL = "model.zip", "reward_model.pt"
 RECORDINGS = "recordings"
 
@@ -133,23 +134,35 @@ class RunDirectory:
         return ends[-1] if ends and ends[-1]["kind"] == "summary" else None
 
     def new_checkpoint_folder(self) -> Path:
-        partial = self.path / f"{CHECKPOINT}.partial"
+        return self.new_folder(CHECKPOINT)
+
+    def commit_checkpoint(self, partial: Path) -> None:
+        self.commit_folder(partial, CHECKPOINT)
+
+    def latest_checkpoint(self) -> Path | None:
+        return self.whole_folder(CHECKPOINT, STATE_FILE)
+
+    def new_folder(self, name: str) -> Path:
+        """An empty RUN/NAME.partial to write a folder's new contents into (`commit_folder`)."""
+        partial = self.path / f"{name}.partial"
         shutil.rmtree(partial, ignore_errors=True)
         partial.mkdir()
         return partial
 
-    def commit_checkpoint(self, partial: Path) -> None:
-        """Swap a fully written checkpoint in; a kill at any moment leaves one whole checkpoint."""
-        old = self.path / f"{CHECKPOINT}.old"
+    def commit_folder(self, partial: Path, name: str) -> None:
+        """Swap a fully written RUN/NAME in; a kill at any moment leaves one whole folder."""
+        current, old = self.path / name, self.path / f"{name}.old"
         shutil.rmtree(old, ignore_errors=True)
-        if self.checkpoint.exists():
-            os.replace(self.checkpoint, old)
-        os.replace(partial, self.checkpoint)
+        if current.exists():
+            os.replace(current, old)
+        os.replace(partial, current)
         shutil.rmtree(old, ignore_errors=True)
 
-    def latest_checkpoint(self) -> Path | None:
-        for candidate in (self.checkpoint, self.path / f"{CHECKPOINT}.old"):
-            if (candidate / STATE_FILE).is_file():
+    def whole_folder(self, name: str, last_file: str) -> Path | None:
+        """RUN/NAME, or the RUN/NAME.old a kill mid-swap left, whichever holds `last_file`
+        (the file written last); None if neither does."""
+        for candidate in (self.path / name, self.path / f"{name}.old"):
+            if (candidate / last_file).is_file():
                 return candidate
         return None
 

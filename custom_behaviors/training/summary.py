@@ -82,6 +82,19 @@ def reference_line(summary: dict[str, Any]) -> str | None:
     )
 
 
+def best_line(summary: dict[str, Any], run_path: Any) -> str | None:
+    """Where to find the best evaluated policy, when it did better than the final one (None:
+    the final one is as good, or the run kept none)."""
+    if summary.get("best_style_success", -1.0) <= summary["style_success"]:
+        return None
+    return (
+        f"best evaluation: {summary['best_style_success']:.0%} style success at "
+        f"{summary['best_env_steps']} env steps ({summary['best_feedback_used']} "
+        f"{summary.get('feedback_kind', 'scores')}); that policy is kept in {run_path}/best/ "
+        f"(custom-behaviors eval {run_path} --model best)"
+    )
+
+
 def recheck_line(summary: dict[str, Any]) -> str | None:
     """How many episodes the run asked the teacher about again (None: rechecks were off)."""
     if "asked_again" not in summary:

@@ -26,6 +26,7 @@ from custom_behaviors.teacher_models import ImperfectTeacher, make_imperfect, wi
 from custom_behaviors.training import exact_resume
 from custom_behaviors.training import run_directory as layout
 from custom_behaviors.training.agents import load_agent, make_agent, relabel_replay_buffer
+from custom_behaviors.training.best_model import BestModel
 from custom_behaviors.training.callback import TrainingCallback
 from custom_behaviors.training.checkpoint import (
     AGENT_FILE,
@@ -86,6 +87,7 @@ class Trainer:
         self.evaluations = 0
         self.satisfied_streak = 0  # evaluations in a row at or above config.stop_style_success
         self.confirm_at: int | None = None  # an extra evaluation's env steps: see `evaluate`
+        self.best = BestModel(run)  # RUN/best/: what a resume finds there still holds
         self.bar: tqdm | None = None
         # Called with each evaluation's metrics as it is logged (a sweep reports them to Tune).
         self.evaluation_listeners: list[Callable[[dict[str, Any]], None]] = []
@@ -214,6 +216,7 @@ class Trainer:
             **self.reference_metrics(),
         }
         self.run.log("eval", **self.last_eval)
+        self.best.offer(self.last_eval, self.agent, self.learned.model)
         met = (
             self.config.stop_style_success > 0
             and metrics.style_success >= self.config.stop_style_success
@@ -340,6 +343,7 @@ class Trainer:
             "reward": self.config.reward,
             "feedback_kind": self.loop.feedback_kind,
             "stopped": "satisfied" if self.satisfied else "step budget",
+            **self.best.summary(),
             **rechecks,
         }
         self.run.log("summary", **summary)
