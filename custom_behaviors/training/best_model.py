@@ -72,5 +72,5 @@ class BestModel:
         return {
             "best_env_steps": self.held["env_steps"],
             "best_style_success": self.held["style_success"],
-            "best_feedback_used": self.held.get("feedback_used", self.held.get("scores_used")),
+            "best_feedback_used": self.held["feedback_used"],
         }

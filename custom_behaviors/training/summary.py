@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -82,7 +83,7 @@ def reference_line(summary: dict[str, Any]) -> str | None:
     )
 
 
-def best_line(summary: dict[str, Any], run_path: Any) -> str | None:
+def best_line(summary: dict[str, Any], run_path: Path) -> str | None:
     """Where to find the best evaluated policy, when it did better than the final one (None:
     the final one is as good, or the run kept none)."""
     if summary.get("best_style_success", -1.0) <= summary["style_success"]:
