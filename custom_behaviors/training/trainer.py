@@ -204,6 +204,7 @@ class Trainer:
         return self.agent.predict(observation, deterministic=True)[0]
 
     def evaluate(self, steps: int) -> TeacherMetrics:
+        started = time.perf_counter()
         episodes = run_policy(self.eval_env, self.policy, self.config.eval_episodes)
         metrics = judge(episodes, self.judge_teacher)
         self.last_eval = {
@@ -215,6 +216,9 @@ class Trainer:
             **asdict(metrics),
             **self.reference_metrics(),
         }
+        # What the evaluation itself took (its episodes, their judging, the reference ranking):
+        # the price of evaluating more often (benchmarks/eval_interval.py).
+        self.last_eval["eval_seconds"] = round(time.perf_counter() - started, 2)
         self.run.log("eval", **self.last_eval)
         self.best.offer(self.last_eval, self.agent, self.learned.model)
         met = (
