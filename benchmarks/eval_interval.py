@@ -102,6 +102,11 @@ def main() -> None:
         if not evals:
             print(f"{path.name:<26} (no evaluations with eval_seconds)")
             continue
+        if not RunDirectory(path).metrics("summary"):
+            print(
+                f"{path.name:<26} (unfinished: {max(evals) / 1000:g}k env steps so far, left out)"
+            )
+            continue
         line = f"{path.name:<26}"
         for schedule in schedules:
             stop = replay(evals, *schedule, args.threshold, args.in_a_row)
