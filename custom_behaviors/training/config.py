@@ -233,7 +233,10 @@ class TrainConfig:
         "multiplies it natively (AMX, avx512_bf16), else fp32",
         ("auto", *PRECISIONS),
     )
-    eval_every: int = _setting(5_000, "env steps between evaluations")
+    # 2.5k, not 5k: the stop comes at the first evaluation of a policy that has the style, so
+    # looking twice as often stopped side_press 2.5k env steps sooner on 4 of 5 seeds, for one
+    # more ~3 s evaluation per 5k (benchmarks/README.md, "How often to look").
+    eval_every: int = _setting(2_500, "env steps between evaluations")
     eval_episodes: int = _setting(20, "episodes per evaluation")
     record_every: int = _setting(1, "record every Nth evaluation to rerun (0: never)")
     record_episodes: int = _setting(2, "evaluation episodes recorded each time")
