@@ -20,7 +20,7 @@ import statistics
 from dataclasses import dataclass
 from pathlib import Path
 
-from custom_behaviors.training.run_directory import RunDirectory
+from custom_behaviors.training.run_directory import RunDirectory, run_folders
 
 DEFAULT_SCHEDULES = "5000/1000,2500/1000,2000/1000,1000/1000,1000/500"
 
@@ -60,14 +60,6 @@ def training(evals: dict[int, dict], steps: int) -> float:
     return evals[steps]["wall_seconds"] - sum(
         row["eval_seconds"] for s, row in evals.items() if s <= steps
     )
-
-
-def run_folders(paths: list[Path]) -> list[Path]:
-    found = []
-    for path in paths:
-        trials = path / "trials"
-        found.extend(sorted(trials.iterdir()) if trials.is_dir() else [path])
-    return [path for path in found if (path / "metrics.jsonl").is_file()]
 
 
 def cell(stop: Stop | None) -> str:

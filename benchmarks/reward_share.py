@@ -15,16 +15,7 @@ import argparse
 import statistics
 from pathlib import Path
 
-from custom_behaviors.training.run_directory import RunDirectory
-
-
-def run_folders(paths: list[Path]) -> list[Path]:
-    """The run directories among `paths`, a sweep folder standing for its trials."""
-    found = []
-    for path in paths:
-        trials = path / "trials"
-        found.extend(sorted(trials.iterdir()) if trials.is_dir() else [path])
-    return [path for path in found if (path / "metrics.jsonl").is_file()]
+from custom_behaviors.training.run_directory import RunDirectory, run_folders
 
 
 def share(path: Path) -> dict[str, float] | None:

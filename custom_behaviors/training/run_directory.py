@@ -167,6 +167,16 @@ class RunDirectory:
         return None
 
 
+def run_folders(paths: list[Path]) -> list[Path]:
+    """The run directories among `paths` (those with a metrics.jsonl), a sweep's folder standing
+    for its trials, in name order: what the benchmark scripts read."""
+    found: list[Path] = []
+    for path in paths:
+        trials = Path(path) / "trials"
+        found.extend(sorted(trials.iterdir()) if trials.is_dir() else [Path(path)])
+    return [path for path in found if (path / METRICS).is_file()]
+
+
 def _write_json_atomically(path: Path, values: dict[str, Any]) -> None:
     # Named by the process: two sweeps of one OUT (`--only`) write its sweep.json alike.
     partial = path.with_suffix(f".{os.getpid()}.partial")
