@@ -77,21 +77,23 @@ def main() -> None:
     args = parser.parse_args()
     schedules = [tuple(int(v) for v in s.split("/")) for s in args.schedules.split(",")]
     stops: dict[tuple[int, ...], list[Stop | None]] = {s: [] for s in schedules}
-    folders = run_folders(args.paths)
-    for path in folders:
-        interval = min(r["env_steps"] for r in RunDirectory(path).metrics("eval"))
+    # Each run's evaluations by env steps (a resume's later row counts), read once.
+    runs = {
+        path: {row["env_steps"]: row for row in RunDirectory(path).metrics("eval")}
+        for path in run_folders(args.paths)
+    }
+    for path, evals in runs.items():
+        interval = min(evals, default=0)
         for every, confirm in schedules:
-            if every % interval or confirm % interval:
+            if interval and (every % interval or confirm % interval):
                 raise SystemExit(
                     f"--schedules {every}/{confirm}: {path.name} was evaluated every {interval} "
                     "env steps, so a schedule must use multiples of it"
                 )
     print("each cell: stopped at env steps / scores used / estimated wall seconds")
     print(f"{'run':<26}" + "".join(f"{f'every {e}, +{c}':>20}" for e, c in schedules))
-    for path in folders:
-        rows = [r for r in RunDirectory(path).metrics("eval") if "eval_seconds" in r]
-        evals = {row["env_steps"]: row for row in rows}  # a resume's later row counts
-        if not evals:
+    for path, evals in runs.items():
+        if not evals or any("eval_seconds" not in row for row in evals.values()):
             print(f"{path.name:<26} (no evaluations with eval_seconds)")
             continue
         if not RunDirectory(path).metrics("summary"):
